@@ -1,0 +1,143 @@
+"""The ``armcap`` command (interface page: Commands).
+
+Every error caused by the input ends with one line on stderr and exit
+status 2; nothing is left under an output name by a run that failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+from typing import NoReturn, Sequence
+
+from .errors import ArmcapError
+
+
+class UsageError(ArmcapError):
+    """A command line that does not parse."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and a UsageError."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def _pose_frames(text: str) -> list[int]:
+    parts = text.split(",")
+    if len(parts) != 4 or not all(p.strip().isdigit() for p in parts):
+        raise argparse.ArgumentTypeError(f"{text!r} is not four frame numbers like 30,90,150,210")
+    frames = [int(p) for p in parts]
+    if any(b <= a for a, b in zip(frames, frames[1:])):
+        raise argparse.ArgumentTypeError(f"{text!r}: the four pose frames must increase (pose 1 first)")
+    return frames
+
+
+def _frame_range(text: str) -> tuple[int, int]:
+    start, sep, end = text.partition(":")
+    if not sep or not start.strip().isdigit() or not end.strip().isdigit() or int(end) <= int(start):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a frame range START:END with END > START")
+    return int(start), int(end)
+
+
+def _positive_int(text: str) -> int:
+    if not text.isdigit() or int(text) <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive whole number")
+    return int(text)
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not value > 0 or value == float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number")
+    return value
+
+
+def _output_path(path: str, what: str) -> Path:
+    out = Path(path)
+    folder = out.parent if str(out.parent) else Path(".")
+    if not folder.is_dir():
+        raise UsageError(f"cannot write {what} {path!r}: folder {str(folder)!r} does not exist")
+    if out.is_dir():
+        raise UsageError(f"cannot write {what} {path!r}: it is a folder")
+    if not os.access(folder, os.W_OK):
+        raise UsageError(f"cannot write {what} {path!r}: folder {str(folder)!r} is not writable")
+    return out
+
+
+def _tracking_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--particles", type=_positive_int, default=1500, help="particles per marker per camera (1500)")
+    p.add_argument("--sigma", type=_positive_float, default=30.0, help="colour likelihood sigma, eq. 3 (30)")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the particle filters (0)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The ``armcap`` argument parser with its subcommands."""
+    parser = _Parser(prog="armcap", description="Arm motion capture with two webcams and colour markers, streamed as VMC.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+
+    cal = sub.add_parser("calibrate", help="calibrate both cameras from two videos of the four poses")
+    cal.add_argument("--left", required=True, help="left camera video (or camera index)")
+    cal.add_argument("--right", required=True, help="right camera video (or camera index)")
+    cal.add_argument("--colors", required=True, help="colours file (JSON)")
+    cal.add_argument("--pose-frames", required=True, type=_pose_frames, metavar="F1,F2,F3,F4",
+                     help="0-based frames at which poses 1-4 are held")
+    cal.add_argument("--out", required=True, help="calibration file to write")
+    cal.add_argument("--motion", type=_frame_range, metavar="START:END",
+                     help="frames of free arm motion that calibration may refine with")
+    _tracking_options(cal)
+
+    proc = sub.add_parser("process", help="track, triangulate and solve two videos into a motion file")
+    proc.add_argument("--left", required=True, help="left camera video (or camera index)")
+    proc.add_argument("--right", required=True, help="right camera video (or camera index)")
+    proc.add_argument("--colors", required=True, help="colours file (JSON)")
+    proc.add_argument("--calibration", required=True, help="calibration file from armcap calibrate")
+    proc.add_argument("--out", required=True, help="motion file to write (JSON Lines)")
+    proc.add_argument("--vmc", metavar="HOST:PORT", help="also stream each frame as VMC to HOST:PORT")
+    proc.add_argument("--realtime", action="store_true", help="pace the VMC stream at the videos' frame rate")
+    _tracking_options(proc)
+
+    demo = sub.add_parser("demo", help="the whole pipeline on the simulated performer, streaming VMC")
+    demo.add_argument("--no-gui", action="store_true", help="run headless, without the preview window")
+    demo.add_argument("--seconds", type=_positive_float, help="stop after N seconds")
+    demo.add_argument("--vmc", metavar="HOST:PORT", default="127.0.0.1:39539", help="where VMC goes (127.0.0.1:39539)")
+    demo.add_argument("--scenario", default="slow", help="simulator scenario (slow)")
+    _tracking_options(demo)
+
+    sim = sub.add_parser("simulate", help="write a simulated session: two videos, colours, pose frames, truth")
+    sim.add_argument("--out", required=True, help="folder to write into (created)")
+    sim.add_argument("--scenario", default="slow", help="scenario name (slow)")
+    sim.add_argument("--seconds", type=_positive_float, help="length in seconds (the scenario's own by default)")
+    sim.add_argument("--seed", type=int, default=0, help="random seed (0)")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``armcap`` command; returns the exit status."""
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command is None:
+            from .commands import run_app
+            return run_app()
+        from . import commands
+        return int(getattr(commands, f"run_{args.command}")(args) or 0)
+    except ArmcapError as exc:
+        print(f"armcap: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("armcap: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
+        print(f"armcap: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

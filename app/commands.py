@@ -1,0 +1,130 @@
+"""What each ``armcap`` subcommand does, once its arguments have parsed."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+
+from .calibration.file import load_calibration, save_calibration
+from .cli import UsageError, _output_path
+from .markers import load_colours
+from .motion import MotionWriter, frame_record
+from .pipeline import Pipeline, calibrate_session, timed_frames
+from .progress import Progress
+from .sources import SourceError, VideoPair, parse_spec
+
+
+def _check_frames(pair: VideoPair, frames: list[int], what: str) -> None:
+    if pair.n_frames is not None:
+        beyond = [f for f in frames if f >= pair.n_frames]
+        if beyond:
+            raise SourceError(
+                f"{what} {beyond[0]} is beyond the end of the videos ({pair.n_frames} frames, the last is {pair.n_frames - 1})"
+            )
+
+
+def run_calibrate(args: argparse.Namespace) -> int:
+    """``armcap calibrate``: pose calibration from two videos."""
+    colours = load_colours(args.colors)
+    out = _output_path(args.out, "calibration")
+    specs = [parse_spec(args.left), parse_spec(args.right)]
+    with VideoPair(specs) as probe:
+        _check_frames(probe, args.pose_frames, "pose frame")
+        if args.motion:
+            _check_frames(probe, [args.motion[0], args.motion[1] - 1], "motion frame")
+    with VideoPair(specs, start=args.pose_frames[0]) as pair:
+        progress = Progress("calibrate", args.pose_frames[-1] - args.pose_frames[0] + 1)
+        calib = calibrate_session(pair, colours, args.pose_frames, particles=args.particles,
+                                  sigma=args.sigma, seed=args.seed, progress=progress)
+        progress.finish()
+    save_calibration(out, calib)
+    for name, cam in zip(("left", "right"), calib.cameras):
+        print(f"{name} camera: {cam.n_points} calibration points, reprojection RMS {cam.rms_px:.2f} px")
+    print(f"wrote {out}")
+    return 0
+
+
+def run_process(args: argparse.Namespace) -> int:
+    """``armcap process``: a motion file (and optionally a VMC stream) from two videos."""
+    colours = load_colours(args.colors)
+    calib = load_calibration(args.calibration)
+    out = _output_path(args.out, "motion file")
+    sender = None
+    if args.vmc:
+        from .protocol.sender import VmcSender, parse_destination
+        sender = VmcSender([parse_destination(args.vmc)])
+    try:
+        with VideoPair([parse_spec(args.left), parse_spec(args.right)]) as pair:
+            pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
+            pipeline.check_size(pair.size)
+            progress = Progress("process", pair.n_frames)
+            tracked = 0
+            start = time.perf_counter()
+            with MotionWriter(out) as writer:
+                for index, frames in enumerate(timed_frames(pair, pipeline.timer)):
+                    if index == 0:
+                        pipeline.start(frames)
+                    t = index / pair.fps
+                    result = pipeline.step(frames, index, t)
+                    t0 = time.perf_counter()
+                    writer.write(frame_record(index, t, result.image, result.position,
+                                              result.confidence, result.bones))
+                    pipeline.timer.add("write", time.perf_counter() - t0)
+                    if sender is not None:
+                        if args.realtime:
+                            delay = start + t - time.perf_counter()
+                            if delay > 0:
+                                time.sleep(delay)
+                        t0 = time.perf_counter()
+                        sender.send(result.bones, t)
+                        pipeline.timer.add("send", time.perf_counter() - t0)
+                    tracked += result.tracked
+                    progress(index + 1)
+                if writer.count == 0:
+                    raise SourceError("the videos have no frames")
+            progress.finish()
+    finally:
+        if sender is not None:
+            sender.close()
+    elapsed = time.perf_counter() - start
+    n = writer.count
+    print(f"{n} frames in {elapsed:.1f} s ({n / elapsed:.0f} frame pairs/s), "
+          f"{100.0 * tracked / (6 * n):.1f}% of marker positions triangulated")
+    print(f"wrote {out}")
+    return 0
+
+
+def run_simulate(args: argparse.Namespace) -> int:
+    """``armcap simulate``: write a simulated session to a folder."""
+    from .sim import write_session
+    if os.path.exists(args.out) and not os.path.isdir(args.out):
+        raise UsageError(f"cannot write into {args.out!r}: it is a file")
+    progress = Progress("simulate", None)
+    out = write_session(args.out, scenario=args.scenario, seconds=args.seconds, seed=args.seed, progress=progress)
+    progress.finish()
+    print(f"wrote {out}")
+    return 0
+
+
+def _has_display() -> bool:
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")) or sys.platform in ("win32", "darwin")
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    """``armcap demo``: the simulator through the whole pipeline, streaming VMC."""
+    from .demo import run_headless
+    if not args.no_gui:
+        if not _has_display():
+            print("armcap demo: no display found, running headless (as --no-gui)", file=sys.stderr)
+        else:
+            print("armcap demo: the preview window is not in this version, running headless", file=sys.stderr)
+    return run_headless(args)
+
+
+def run_app() -> int:
+    """``armcap`` alone: the desktop application."""
+    raise UsageError("the desktop tray application is not in this version yet; "
+                     "try 'armcap demo', or see 'armcap --help' for the offline commands")

@@ -1,0 +1,61 @@
+"""``armcap demo``: the simulated performer through the whole pipeline, live.
+
+The demo first calibrates from the simulated performer's four poses exactly
+as ``armcap calibrate`` does from videos, then tracks the simulated cameras
+in real time and streams VMC, printing a status line each second.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from .markers import parse_colour
+from .pipeline import Pipeline, calibrate_session
+from .protocol.sender import VmcSender, parse_destination
+from .sources import SimulatorSource
+
+
+def run_headless(args: argparse.Namespace) -> int:
+    """Run the demo without a window until ``args.seconds`` have streamed (or Ctrl-C)."""
+    from .sim import Session
+
+    destination = parse_destination(args.vmc)
+    session = Session(scenario=args.scenario, seed=args.seed)
+    colours = {name: parse_colour(c, name) for name, c in session.colours.items()}
+    print("armcap demo: calibrating from the simulated performer's four poses ...", file=sys.stderr)
+    calib = calibrate_session(SimulatorSource(session, start=int(session.pose_frames[0])), colours,
+                              session.pose_frames, particles=args.particles, sigma=args.sigma, seed=args.seed)
+    rms = ", ".join(f"{cam.rms_px:.2f} px" for cam in calib.cameras)
+    print(f"armcap demo: calibrated (reprojection RMS {rms}); streaming VMC to "
+          f"{destination[0]}:{destination[1]}", file=sys.stderr)
+    pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
+    period = 1.0 / session.fps
+    with VmcSender([destination]) as sender:
+        start = time.perf_counter()
+        next_status = start + 1.0
+        frames_done = status_frames = 0
+        while args.seconds is None or time.perf_counter() - start < args.seconds:
+            source = SimulatorSource(session)
+            for index in range(session.n_frames):
+                frames = source.read()
+                assert frames is not None
+                if index == 0:
+                    pipeline.start(frames)
+                result = pipeline.step(frames, index, index * period)
+                sender.send(result.bones, time.perf_counter() - start)
+                frames_done += 1
+                now = time.perf_counter()
+                if now >= next_status:
+                    fps = (frames_done - status_frames) / (now - next_status + 1.0)
+                    print(f"armcap demo: {now - start:5.1f} s  {fps:4.1f} fps  {result.tracked}/6 markers tracked  "
+                          f"{sender.packets_sent} VMC bundles to {destination[0]}:{destination[1]}", file=sys.stderr)
+                    status_frames, next_status = frames_done, now + 1.0
+                if args.seconds is not None and now - start >= args.seconds:
+                    break
+                delay = start + frames_done * period - time.perf_counter()
+                if delay > 0:
+                    time.sleep(delay)
+    print(f"armcap demo: streamed {frames_done} frames", file=sys.stderr)
+    return 0

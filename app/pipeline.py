@@ -1,0 +1,219 @@
+"""The stages joined: frames -> tracking -> triangulation -> arm rotations.
+
+:class:`Pipeline` holds the only per-session state (the trackers and the last
+good pose); everything it calls takes arrays and returns arrays. It times
+each stage, so the benchmark and the status line can say where time goes.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from dataclasses import dataclass, field
+from typing import Callable, Iterator, Mapping, Sequence
+
+import numpy as np
+
+from .calibration.file import Calibration
+from .calibration.poses import average_pose_points, calibrate_poses
+from .calibration.triangulate import confidence_from_error, triangulate
+from .errors import ArmcapError
+from .markers import MARKERS, RGB
+from .solve import ARM_BONES, solve_arms
+from .sources import FrameSource
+from .tracker import Tracker
+from .types import FloatArray, Image
+
+#: The rest pose (T-pose) of every streamed bone.
+REST_POSE: dict[str, FloatArray] = {name: np.array([0.0, 0.0, 0.0, 1.0]) for name in ARM_BONES}
+
+
+class PipelineError(ArmcapError):
+    """A session that cannot be processed (e.g. calibration for other cameras)."""
+
+
+@dataclass
+class StageTimer:
+    """Accumulated wall time per stage, in seconds."""
+
+    totals: dict[str, float] = field(default_factory=lambda: defaultdict(float))
+    frames: int = 0
+
+    def add(self, stage: str, seconds: float) -> None:
+        self.totals[stage] += seconds
+
+    def per_frame_ms(self) -> dict[str, float]:
+        """Mean milliseconds per frame of each stage."""
+        n = max(self.frames, 1)
+        return {stage: 1000.0 * t / n for stage, t in self.totals.items()}
+
+
+@dataclass
+class FrameResult:
+    """One processed frame.
+
+    Attributes:
+        image : (c, 6, 2) float, tracked pixel positions, nan where lost.
+        position : (6, 3) float, body-frame positions, nan where not triangulated.
+        confidence : (6,) float in [0, 1].
+        bones: bone name -> (4,) quaternion, Unity convention, as streamed.
+        particles : (c, 6, n, 2) float, the trackers' particles (for drawing).
+    """
+
+    frame: int
+    time: float
+    image: FloatArray
+    position: FloatArray
+    confidence: FloatArray
+    bones: dict[str, FloatArray]
+    particles: FloatArray | None = None
+
+    @property
+    def tracked(self) -> int:
+        """How many markers have a 3D position."""
+        return int(np.isfinite(self.position).all(axis=1).sum())
+
+
+class Pipeline:
+    """Tracks, triangulates and solves frame after frame.
+
+    Args:
+        colours: marker name -> sRGB colour.
+        calibration: the cameras' calibration.
+        particles: particles per marker per camera.
+        sigma: the likelihood's sigma (eq. 3).
+        seed: the particle filters' random seed.
+    """
+
+    def __init__(
+        self,
+        colours: Mapping[str, RGB],
+        calibration: Calibration,
+        *,
+        particles: int = 1500,
+        sigma: float = 30.0,
+        seed: int = 0,
+    ) -> None:
+        self.calibration = calibration
+        self.params = calibration.params
+        self.tracker = Tracker(colours, n_cameras=len(calibration.cameras), particles=particles, sigma=sigma, seed=seed)
+        self.timer = StageTimer()
+        self.pose: dict[str, FloatArray] = {k: v.copy() for k, v in REST_POSE.items()}
+
+    def check_size(self, size: Sequence[int]) -> None:
+        """Raise PipelineError unless the calibration is for cameras of ``size``."""
+        for cam in self.calibration.cameras:
+            if tuple(cam.size) != tuple(size):
+                raise PipelineError(
+                    f"the calibration is for {cam.size[0]}x{cam.size[1]} images, the videos are {size[0]}x{size[1]}"
+                )
+
+    def start(self, images: Sequence[Image]) -> None:
+        """Find the markers in a T-pose (raises TrackingError when not found)."""
+        self.tracker.start(images)
+
+    def step(self, images: Sequence[Image], frame: int, t: float) -> FrameResult:
+        """Process one frame pair."""
+        clock = time.perf_counter
+        t0 = clock()
+        state = self.tracker.update(images)
+        t1 = clock()
+        position, error, views = triangulate(self.params, state.points)
+        seen = np.isfinite(state.points[..., 0])
+        track_conf = np.where(seen, state.confidence, 0.0)
+        mean_conf = track_conf.sum(axis=0) / np.maximum(seen.sum(axis=0), 1)
+        confidence = np.where(np.isfinite(position[:, 0]), mean_conf * confidence_from_error(error), 0.0)
+        t2 = clock()
+        solved = solve_arms(position)
+        for name, q in solved.items():
+            if np.all(np.isfinite(q)):
+                self.pose[name] = q
+        t3 = clock()
+        self.timer.add("track", t1 - t0)
+        self.timer.add("triangulate", t2 - t1)
+        self.timer.add("solve", t3 - t2)
+        self.timer.frames += 1
+        return FrameResult(
+            frame=frame,
+            time=t,
+            image=state.points,
+            position=position,
+            confidence=confidence,
+            bones={k: v.copy() for k, v in self.pose.items()},
+            particles=self.tracker.particles,
+        )
+
+
+def timed_frames(source: FrameSource, timer: StageTimer) -> Iterator[list[Image]]:
+    """Iterate a source's frames, adding the wait for each to the ``decode`` stage."""
+    while True:
+        t0 = time.perf_counter()
+        frames = source.read()
+        timer.add("decode", time.perf_counter() - t0)
+        if frames is None:
+            return
+        yield frames
+
+
+def collect_pose_points(
+    source: FrameSource,
+    tracker: Tracker,
+    pose_frames: Sequence[int],
+    window: int = 5,
+    progress: Callable[[int, int], None] | None = None,
+) -> tuple[FloatArray, FloatArray]:
+    """Track from the T-pose at ``pose_frames[0]`` through the last pose.
+
+    The source must start at ``pose_frames[0]``.
+
+    Args:
+        source: frames from the first pose frame on.
+        tracker: a fresh tracker; started here on the T-pose.
+        pose_frames: the four pose frames, increasing.
+        window: frames either side of each pose frame that the average uses.
+        progress: optional callable(done, total).
+
+    Returns:
+        track : (n, c, 6, 2) float, tracked positions from ``pose_frames[0]``.
+        confidence : (n, c, 6) float.
+    """
+    first, last = int(pose_frames[0]), int(pose_frames[-1]) + window
+    total = last - first + 1
+    points, confs = [], []
+    for i in range(total):
+        frames = source.read()
+        if frames is None:
+            break
+        if i == 0:
+            tracker.start(frames)
+        state = tracker.update(frames)
+        points.append(state.points.copy())
+        confs.append(state.confidence.copy())
+        if progress is not None:
+            progress(i + 1, total)
+    return np.asarray(points), np.asarray(confs)
+
+
+def calibrate_session(
+    source: FrameSource,
+    colours: Mapping[str, RGB],
+    pose_frames: Sequence[int],
+    *,
+    particles: int = 1500,
+    sigma: float = 30.0,
+    seed: int = 0,
+    window: int = 5,
+    progress: Callable[[int, int], None] | None = None,
+) -> Calibration:
+    """Pose calibration (section 4.1) from a source positioned at the T-pose frame.
+
+    Raises:
+        TrackingError: no T-pose at the first pose frame.
+        CalibrationError: the poses give a degenerate calibration.
+    """
+    n_cameras = 2
+    tracker = Tracker(colours, n_cameras=n_cameras, particles=particles, sigma=sigma, seed=seed)
+    track, conf = collect_pose_points(source, tracker, pose_frames, window, progress)
+    relative = np.asarray(pose_frames) - int(pose_frames[0])
+    image_points = average_pose_points(track, conf, relative, window=window)
+    return calibrate_poses(image_points, source.size)
