@@ -1,0 +1,209 @@
+"""The marker colour model: HSV + YCrCb features, distance and likelihood.
+
+Method paper sec. 3.2: each pixel is described by
+``h = (H, S, V, Y, Cr, Cb)`` (OpenCV 8-bit scales: H in 0..180, the rest in
+0..255), compared with a marker's reference ``h0`` by the Euclidean distance
+of eq. 2 and turned into a likelihood by the Gaussian of eq. 3.
+
+Two deliberate refinements of eq. 2, both exact for pixels that look like
+the marker, so sigma = 30 keeps the paper's meaning:
+
+- hue is an angle: its difference is taken round the circle (at most 90
+  OpenCV units), so a red marker at H = 179 matches a pixel at H = 2;
+- the hue term is weighted by ``g = min(S, S0) / S0`` (1 when the pixel is
+  at least as saturated as the marker, 0 for grey). Hue is noise for grey
+  or dark-grey pixels; the S term still keeps those far from a saturated
+  marker.
+
+Pixels are converted with ``cv2.cvtColor`` laid out as a ``(1, n, 3)``
+image: OpenCV converts one long row about 20 times faster than ``n`` rows
+of one pixel.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Mapping, Sequence
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from .markers import MARKERS, parse_colour
+from .types import FloatArray, Image
+
+#: Hue is periodic with this period on OpenCV's 8-bit scale.
+HUE_PERIOD = 180.0
+
+F32 = npt.NDArray[np.float32]
+
+
+class ColourModel:
+    """Reference features of the six markers and the distance to them.
+
+    Args:
+        colours: marker name -> sRGB ``(r, g, b)`` (0..255) or ``"#rrggbb"``,
+            for all six names of :data:`armcap.markers.MARKERS`.
+
+    Raises:
+        ValueError: when a marker is missing or a colour is not 3 values.
+
+    Attributes:
+        reference: ``(6, 6) float``, H, S, V, Y, Cr, Cb of each marker in
+            MARKERS order.
+        group: ``(6,) int``, index of each marker's colour among the
+            distinct colours (markers sharing a colour share a group).
+        group_reference: ``(u, 6) float``, the features of each distinct
+            colour.
+    """
+
+    def __init__(self, colours: Mapping[str, Sequence[int] | str]) -> None:
+        missing = [name for name in MARKERS if name not in colours]
+        if missing:
+            raise ValueError("colours lack " + ", ".join(missing))
+        rgb = np.zeros((len(MARKERS), 3), dtype=np.uint8)
+        for i, name in enumerate(MARKERS):
+            value = colours[name]
+            triple = parse_colour(value, name) if isinstance(value, str) else tuple(value)
+            if len(triple) != 3:
+                raise ValueError(f"{name}: colour must be (r, g, b), got {value!r}")
+            rgb[i] = np.clip(np.round(np.asarray(triple, dtype=float)), 0, 255)
+        self.rgb: npt.NDArray[np.uint8] = rgb
+        self.reference: FloatArray = self.features(rgb[:, ::-1].copy()).astype(np.float64)
+        _, first, inverse = np.unique(rgb, axis=0, return_index=True, return_inverse=True)
+        # Number the groups in order of first appearance in MARKERS.
+        order = np.argsort(first)
+        rank = np.empty_like(order)
+        rank[order] = np.arange(len(order))
+        self.group: npt.NDArray[np.intp] = rank[inverse.reshape(-1)]
+        self.group_reference: FloatArray = self.reference[np.sort(first)]
+        self._ref32 = self.reference.astype(np.float32)
+
+    def members(self, marker: int) -> list[int]:
+        """Return the markers that share ``marker``'s colour, itself included."""
+        return [int(i) for i in np.flatnonzero(self.group == self.group[marker])]
+
+    @staticmethod
+    def features(bgr: npt.NDArray[np.uint8]) -> F32:
+        """Return the features of some pixels.
+
+        Args:
+            bgr: ``(n, 3) uint8`` BGR pixels (any leading shape ``(..., 3)``).
+
+        Returns:
+            ``(..., 6) float32``: H, S, V, Y, Cr, Cb.
+
+        Raises:
+            ValueError: when the last axis is not 3 or the dtype not uint8.
+        """
+        arr = np.asarray(bgr)
+        if arr.dtype != np.uint8 or arr.ndim < 1 or arr.shape[-1] != 3:
+            raise ValueError(f"bgr must be (n, 3) uint8, got {arr.shape} {arr.dtype}")
+        row = np.ascontiguousarray(arr.reshape(1, -1, 3))
+        out = np.empty((row.shape[1], 6), dtype=np.float32)
+        if row.shape[1]:
+            out[:, :3] = cv2.cvtColor(row, cv2.COLOR_BGR2HSV)[0]
+            out[:, 3:] = cv2.cvtColor(row, cv2.COLOR_BGR2YCrCb)[0]
+        return out.reshape(arr.shape[:-1] + (6,))
+
+    def features_image(self, image: Image) -> F32:
+        """Return the features of every pixel of an image.
+
+        Args:
+            image: ``(h, w, 3) uint8`` BGR.
+
+        Returns:
+            ``(h, w, 6) float32``.
+        """
+        img = np.ascontiguousarray(image)
+        if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
+            raise ValueError(f"image must be (h, w, 3) uint8, got {img.shape} {img.dtype}")
+        out = np.empty(img.shape[:2] + (6,), dtype=np.float32)
+        out[..., :3] = cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
+        out[..., 3:] = cv2.cvtColor(img, cv2.COLOR_BGR2YCrCb)
+        return out
+
+    def sq_distance(self, features: F32, marker: int | npt.NDArray[np.integer]) -> F32:
+        """Return the squared eq. 2 distance (see :meth:`distance`)."""
+        f = np.asarray(features, dtype=np.float32)
+        if f.shape[-1:] != (6,):
+            raise ValueError(f"features must be (..., 6), got {f.shape}")
+        ref = self._ref32[np.asarray(marker)]  # (..., 6), broadcasts against f
+        diff = f - ref
+        dh = np.abs(diff[..., :1])
+        np.minimum(dh, HUE_PERIOD - dh, out=dh)
+        # Hue weight g = min(S, S0) / S0 (1 for marker-like pixels, 0 for grey).
+        s0 = np.maximum(ref[..., 1:2], 1.0)
+        dh *= np.minimum(f[..., 1:2], s0) / s0
+        diff[..., :1] = dh
+        np.square(diff, out=diff)
+        return diff.sum(axis=-1)
+
+    def distance(self, features: F32, marker: int | npt.NDArray[np.integer]) -> F32:
+        """Return the distance of eq. 2 from features to a marker's reference.
+
+        Hue is compared round the circle and weighted by saturation (module
+        docstring).
+
+        Args:
+            features: ``(..., 6)`` H, S, V, Y, Cr, Cb.
+            marker: a marker index, or an int array broadcasting against
+                ``features[..., 0]``.
+
+        Returns:
+            ``(...) float32``.
+
+        Raises:
+            ValueError: when the last axis is not 6.
+        """
+        return np.sqrt(self.sq_distance(features, marker))
+
+    @staticmethod
+    def likelihood(distance: npt.ArrayLike, sigma: float = 30.0) -> FloatArray:
+        """Return eq. 3: the normal density N(0, sigma^2) at ``distance``.
+
+        The paper writes the constant as ``1 / sqrt(2 pi sigma)``; the
+        normal density ``1 / (sqrt(2 pi) sigma)`` is used here. The constant
+        cancels in the normalised weights (eq. 4).
+
+        Args:
+            distance: any shape.
+            sigma: the standard deviation (the paper: 30).
+
+        Raises:
+            ValueError: when sigma is not positive.
+        """
+        if not sigma > 0:
+            raise ValueError(f"sigma must be positive, got {sigma}")
+        d = np.asarray(distance, dtype=np.float64)
+        return np.exp(-0.5 * (d / sigma) ** 2) / (math.sqrt(2.0 * math.pi) * sigma)
+
+    def distance_image(self, image: Image | F32, marker: int) -> F32:
+        """Return the eq. 2 distance of every pixel of an image to a marker.
+
+        Args:
+            image: ``(h, w, 3) uint8`` BGR, or ``(h, w, 6)`` features from
+                :meth:`features_image` (to share one conversion between
+                markers).
+            marker: the marker index.
+
+        Returns:
+            ``(h, w) float32``.
+        """
+        feats = image if image.shape[-1] == 6 else self.features_image(image)  # type: ignore[arg-type]
+        return self.distance(feats, marker)
+
+    def mask(self, image: Image | F32, marker: int, threshold: float) -> npt.NDArray[np.bool_]:
+        """Return the candidate pixels of a marker: distance below a threshold.
+
+        Args:
+            image: ``(h, w, 3) uint8`` BGR or ``(h, w, 6)`` features.
+            marker: the marker index.
+            threshold: the largest eq. 2 distance still counted.
+
+        Returns:
+            ``(h, w) bool``.
+        """
+        return self.sq_distance(
+            image if image.shape[-1] == 6 else self.features_image(image), marker  # type: ignore[arg-type]
+        ) < np.float32(threshold) ** 2
