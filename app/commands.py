@@ -5,14 +5,13 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 
 
 from .calibration.file import load_calibration, save_calibration
 from .cli import UsageError, _output_path
 from .markers import load_colours
-from .motion import MotionWriter, frame_record
-from .pipeline import Pipeline, calibrate_session, timed_frames
+from .motion import MotionWriter
+from .pipeline import Pipeline, calibrate_session, run_source
 from .progress import Progress
 from .sources import SourceError, VideoPair, parse_spec
 
@@ -61,38 +60,15 @@ def run_process(args: argparse.Namespace) -> int:
             pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
             pipeline.check_size(pair.size)
             progress = Progress("process", pair.n_frames)
-            tracked = 0
-            start = time.perf_counter()
             with MotionWriter(out) as writer:
-                for index, frames in enumerate(timed_frames(pair, pipeline.timer)):
-                    if index == 0:
-                        pipeline.start(frames)
-                    t = index / pair.fps
-                    result = pipeline.step(frames, index, t)
-                    t0 = time.perf_counter()
-                    writer.write(frame_record(index, t, result.image, result.position,
-                                              result.confidence, result.bones))
-                    pipeline.timer.add("write", time.perf_counter() - t0)
-                    if sender is not None:
-                        if args.realtime:
-                            delay = start + t - time.perf_counter()
-                            if delay > 0:
-                                time.sleep(delay)
-                        t0 = time.perf_counter()
-                        sender.send(result.bones, t)
-                        pipeline.timer.add("send", time.perf_counter() - t0)
-                    tracked += result.tracked
-                    progress(index + 1)
-                if writer.count == 0:
-                    raise SourceError("the videos have no frames")
+                stats = run_source(pair, pipeline, writer=writer, sender=sender,
+                                   realtime=args.realtime, progress=progress)
             progress.finish()
     finally:
         if sender is not None:
             sender.close()
-    elapsed = time.perf_counter() - start
-    n = writer.count
-    print(f"{n} frames in {elapsed:.1f} s ({n / elapsed:.0f} frame pairs/s), "
-          f"{100.0 * tracked / (6 * n):.1f}% of marker positions triangulated")
+    print(f"{stats.frames} frames in {stats.seconds:.1f} s ({stats.fps:.0f} frame pairs/s), "
+          f"{100.0 * stats.triangulated_fraction:.1f}% of marker positions triangulated")
     print(f"wrote {out}")
     return 0
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import time
 from collections import defaultdict
 from dataclasses import dataclass, field
-from typing import Callable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING, Callable, Iterator, Mapping, Sequence
 
 import numpy as np
 
@@ -20,9 +20,13 @@ from .calibration.triangulate import confidence_from_error, triangulate
 from .errors import ArmcapError
 from .markers import MARKERS, RGB
 from .solve import ARM_BONES, solve_arms
-from .sources import FrameSource
+from .sources import FrameSource, SourceError
 from .tracker import Tracker
 from .types import FloatArray, Image
+
+if TYPE_CHECKING:
+    from .motion import MotionWriter
+    from .protocol.sender import VmcSender
 
 #: The rest pose (T-pose) of every streamed bone.
 REST_POSE: dict[str, FloatArray] = {name: np.array([0.0, 0.0, 0.0, 1.0]) for name in ARM_BONES}
@@ -142,6 +146,76 @@ class Pipeline:
             bones={k: v.copy() for k, v in self.pose.items()},
             particles=self.tracker.particles,
         )
+
+
+@dataclass
+class RunStats:
+    """What a run over a whole source did."""
+
+    frames: int
+    seconds: float
+    triangulated: int  # marker positions triangulated, summed over frames
+
+    @property
+    def fps(self) -> float:
+        return self.frames / self.seconds if self.seconds > 0 else 0.0
+
+    @property
+    def triangulated_fraction(self) -> float:
+        return self.triangulated / (len(MARKERS) * self.frames) if self.frames else 0.0
+
+
+def run_source(
+    source: FrameSource,
+    pipeline: Pipeline,
+    *,
+    writer: "MotionWriter | None" = None,
+    sender: "VmcSender | None" = None,
+    realtime: bool = False,
+    progress: Callable[[int], None] | None = None,
+) -> RunStats:
+    """Process every frame of ``source`` from a T-pose at its first frame.
+
+    Args:
+        source: the frame pairs.
+        pipeline: a fresh pipeline for the source's cameras.
+        writer: where each frame's record goes, if anywhere.
+        sender: where each frame's VMC bundle goes, if anywhere.
+        realtime: pace the sender at the source's frame rate.
+        progress: optional callable(frames done).
+
+    Raises:
+        TrackingError: no T-pose in the first frame.
+        SourceError: the videos have no frames, or end unevenly.
+    """
+    from .motion import frame_record
+
+    timer = pipeline.timer
+    clock = time.perf_counter
+    start = clock()
+    triangulated = 0
+    index = -1
+    for index, frames in enumerate(timed_frames(source, timer)):
+        if index == 0:
+            pipeline.start(frames)
+        t = index / source.fps
+        result = pipeline.step(frames, index, t)
+        triangulated += result.tracked
+        if writer is not None:
+            t0 = clock()
+            writer.write(frame_record(index, t, result.image, result.position, result.confidence, result.bones))
+            timer.add("write", clock() - t0)
+        if sender is not None:
+            if realtime and (delay := start + t - clock()) > 0:
+                time.sleep(delay)
+            t0 = clock()
+            sender.send(result.bones, t)
+            timer.add("send", clock() - t0)
+        if progress is not None:
+            progress(index + 1)
+    if index < 0:
+        raise SourceError("the videos have no frames")
+    return RunStats(frames=index + 1, seconds=clock() - start, triangulated=triangulated)
 
 
 def timed_frames(source: FrameSource, timer: StageTimer) -> Iterator[list[Image]]:
