@@ -1,0 +1,186 @@
+"""A bank of particle filters, vectorised over filters and particles (sec. 3.2).
+
+``K`` filters (cameras x markers) of ``N`` particles each. A particle's
+state is ``s = (x, y, vx, vy)`` in pixel coordinates (origin at the
+top-left pixel's corner). One frame is:
+
+1. :meth:`ParticleBank.predict` -- constant velocity plus noise, eq. 1;
+2. (the caller) the likelihood of each particle, eqs. 2-3;
+3. :meth:`ParticleBank.weigh` -- normalised weights, eq. 4;
+4. :meth:`ParticleBank.estimate` -- the weighted mean position, eq. 5;
+5. :meth:`ParticleBank.resample` -- systematic resampling.
+
+Speed: the noise of eq. 1 is read from a pool of standard normal numbers
+drawn once, at a random offset each frame (drawing 4 K N fresh normals
+costs about as much as the rest of a frame); resampling is one
+``np.searchsorted`` over all filters at once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from .types import FloatArray
+
+F32 = npt.NDArray[np.float32]
+
+#: The noise pool holds this many frames' worth of normal numbers.
+POOL_FRAMES = 16
+
+
+class ParticleBank:
+    """``K`` particle filters of ``N`` particles over an image of a given size.
+
+    Args:
+        n_filters: K.
+        n_particles: N.
+        size: ``(w, h)`` of the image; particles are kept inside it.
+        pos_noise: standard deviation of the position noise of eq. 1, px.
+        vel_noise: standard deviation of the velocity noise, px/frame.
+        rng: the random generator (seeds the noise pool).
+
+    Raises:
+        ValueError: on non-positive sizes or negative noise.
+
+    Attributes:
+        state: ``(K, N, 4) float32`` particles ``(x, y, vx, vy)``.
+        weights: ``(K, N) float32`` normalised weights (eq. 4).
+    """
+
+    def __init__(
+        self,
+        n_filters: int,
+        n_particles: int,
+        size: tuple[int, int],
+        pos_noise: float = 4.0,
+        vel_noise: float = 2.0,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        if n_filters < 1 or n_particles < 1 or min(size) < 1:
+            raise ValueError(f"need filters, particles and size >= 1, got {n_filters}, {n_particles}, {size}")
+        if pos_noise < 0 or vel_noise < 0:
+            raise ValueError("noise must not be negative")
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.n_filters, self.n_particles = int(n_filters), int(n_particles)
+        self.size = (int(size[0]), int(size[1]))
+        k, n = self.n_filters, self.n_particles
+        self.state: F32 = np.zeros((k, n, 4), np.float32)
+        self._spare: F32 = np.zeros_like(self.state)
+        self.weights: F32 = np.full((k, n), 1.0 / n, np.float32)
+        self._hi = np.array([self.size[0], self.size[1]], np.float32) * (1 - 1e-6)
+        self._lo = np.zeros(2, np.float32)
+        scale = np.array([pos_noise, pos_noise, vel_noise, vel_noise], np.float32)
+        self._pool: F32 = self.rng.standard_normal((POOL_FRAMES * k * n, 4), dtype=np.float32) * scale
+        self._grid = np.arange(n, dtype=np.float64) / n
+        self._row = np.arange(k)
+        self._identity = np.arange(k * n).reshape(k, n)
+
+    @property
+    def positions(self) -> F32:
+        """``(K, N, 2) float32`` view of the particle positions."""
+        return self.state[..., :2]
+
+    def reseed(
+        self,
+        k_indices: npt.ArrayLike,
+        centres: npt.ArrayLike,
+        spread: npt.ArrayLike,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        """Place the particles of some filters uniformly in discs, at rest.
+
+        Used to start tracking (sec. 3.2: particles in the regions of sec.
+        3.1) and to recover (sec. 3.3).
+
+        Args:
+            k_indices: ``(m,) int`` filters to reseed.
+            centres: ``(m, 2) float`` disc centres.
+            spread: ``(m,)`` or scalar disc radius, px.
+            rng: the generator to use (default: the bank's).
+
+        Raises:
+            ValueError: on mismatched shapes or non-finite centres.
+        """
+        ks = np.atleast_1d(np.asarray(k_indices, dtype=np.intp))
+        c = np.asarray(centres, dtype=np.float64).reshape(-1, 2)
+        r = np.broadcast_to(np.asarray(spread, dtype=np.float64), ks.shape)
+        if c.shape[0] != ks.shape[0] or not np.all(np.isfinite(c)):
+            raise ValueError(f"need {ks.shape[0]} finite centres, got {c.shape}")
+        n, rng = self.n_particles, rng or self.rng
+        rad = r[:, None] * np.sqrt(rng.random((ks.size, n)))
+        ang = rng.random((ks.size, n)) * (2 * np.pi)
+        self.state[ks, :, 0] = c[:, :1] + rad * np.cos(ang)
+        self.state[ks, :, 1] = c[:, 1:] + rad * np.sin(ang)
+        self.state[ks, :, 2:] = 0.0
+        self.weights[ks] = 1.0 / n
+        self.clip()
+
+    def clip(self) -> None:
+        """Keep every particle inside the image: ``0 <= x < w``, ``0 <= y < h``."""
+        pos = self.state[..., :2]
+        np.clip(pos, self._lo, self._hi, out=pos)
+
+    def predict(self, rng: np.random.Generator | None = None) -> None:
+        """Move every particle by eq. 1: constant velocity plus noise, then clip.
+
+        ``x_t = x + vx + n_x``, ``vx_t = vx + n_vx`` (likewise y).
+
+        Args:
+            rng: the generator choosing the noise (default: the bank's).
+        """
+        k, n = self.n_filters, self.n_particles
+        off = int((rng or self.rng).integers(0, self._pool.shape[0] - k * n + 1))
+        self.state[..., :2] += self.state[..., 2:]
+        self.state += self._pool[off : off + k * n].reshape(k, n, 4)
+        self.clip()
+
+    def weigh(self, likelihood: npt.ArrayLike) -> None:
+        """Set the normalised weights of eq. 4 from unnormalised likelihoods.
+
+        Args:
+            likelihood: ``(K, N)`` non-negative, proportional (per filter)
+                to eq. 3. A filter whose likelihoods are all zero gets
+                uniform weights.
+
+        Raises:
+            ValueError: on a wrong shape.
+        """
+        w = np.asarray(likelihood, dtype=np.float32)
+        if w.shape != self.weights.shape:
+            raise ValueError(f"likelihood must have shape {self.weights.shape}, got {w.shape}")
+        total = w.sum(axis=1, keepdims=True)
+        empty = total[:, 0] <= 0
+        np.divide(w, np.where(empty[:, None], 1.0, total), out=self.weights)
+        if empty.any():
+            self.weights[empty] = 1.0 / self.n_particles
+
+    def estimate(self) -> FloatArray:
+        """Return eq. 5: the weighted mean position of each filter, ``(K, 2)``."""
+        return np.einsum("kn,knd->kd", self.weights, self.state[..., :2], dtype=np.float64)
+
+    def resample(self, which: npt.ArrayLike | None = None, rng: np.random.Generator | None = None) -> None:
+        """Systematic resampling by the weights (sec. 3.2), all filters at once.
+
+        The weights are reset to uniform. ``state`` is a new array after
+        this call (views taken before it go stale).
+
+        Args:
+            which: ``(K,) bool`` filters to resample (default all); the
+                others keep their particles.
+            rng: the generator to use (default: the bank's).
+        """
+        k, n = self.n_filters, self.n_particles
+        cum = np.cumsum(self.weights, axis=1, dtype=np.float64)
+        cum /= cum[:, -1:]
+        cum += self._row[:, None]
+        cum[:, -1] = self._row + 1.0  # exact row ends despite rounding
+        u = self._grid + ((rng or self.rng).random(k)[:, None] / n + self._row[:, None])
+        idx = np.searchsorted(cum.ravel(), u.ravel(), side="right").reshape(k, n)
+        np.minimum(idx, self._identity[:, -1:], out=idx)
+        if which is not None:
+            keep = ~np.asarray(which, dtype=bool)
+            idx[keep] = self._identity[keep]
+        np.take(self.state.reshape(k * n, 4), idx.ravel(), axis=0, out=self._spare.reshape(k * n, 4))
+        self.state, self._spare = self._spare, self.state
+        self.weights.fill(1.0 / n)
