@@ -76,13 +76,26 @@ def _unit(v: FloatArray, min_norm: float = MIN_SEGMENT) -> FloatArray:
         return np.where(n >= min_norm, v / n, np.nan)
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Cross product over the last axis (np.cross costs more than the arithmetic here)."""
+    a, b = np.broadcast_arrays(a, b)
+    return np.stack(
+        [
+            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
+            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
+            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
+        ],
+        axis=-1,
+    )
+
+
 def quaternion_multiply(q1: npt.ArrayLike, q2: npt.ArrayLike) -> FloatArray:
     """Hamilton product ``q1 q2`` of ``(..., 4)`` ``(x, y, z, w)`` quaternions (rotate by q2, then q1)."""
     a = np.asarray(q1, dtype=np.float64)
     b = np.asarray(q2, dtype=np.float64)
     av, aw = a[..., :3], a[..., 3:]
     bv, bw = b[..., :3], b[..., 3:]
-    vec = aw * bv + bw * av + np.cross(av, bv)
+    vec = aw * bv + bw * av + _cross(av, bv)
     w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
     return np.concatenate([vec, w], axis=-1)
 
@@ -106,7 +119,7 @@ def rotation_between(a: npt.ArrayLike, b: npt.ArrayLike, opposite_axis: npt.Arra
         or b is nan or zero.
     """
     ua, ub = _unit(np.asarray(a, dtype=np.float64)), _unit(np.asarray(b, dtype=np.float64))
-    q = np.concatenate([np.cross(ua, ub), 1.0 + np.sum(ua * ub, axis=-1, keepdims=True)], axis=-1)
+    q = np.concatenate([_cross(ua, ub), 1.0 + np.sum(ua * ub, axis=-1, keepdims=True)], axis=-1)
     norm = np.linalg.norm(q, axis=-1, keepdims=True)
     axis = _unit(np.broadcast_to(np.asarray(opposite_axis, dtype=np.float64), q[..., :3].shape), 0.0)
     flipped = np.concatenate([axis, np.zeros(axis.shape[:-1] + (1,))], axis=-1)
@@ -130,7 +143,7 @@ def torso_frame(points: npt.ArrayLike) -> FloatArray:
     p = _points(points)
     x = _unit(p[..., LEFT_SHOULDER, :] - p[..., RIGHT_SHOULDER, :])
     y = _unit(_UP - np.sum(x * _UP, axis=-1, keepdims=True) * x)
-    frame = np.stack([x, y, np.cross(x, y)], axis=-1)
+    frame = np.stack([x, y, _cross(x, y)], axis=-1)
     return np.where(np.isfinite(frame).all(axis=(-2, -1), keepdims=True), frame, np.nan)
 
 
@@ -186,17 +199,17 @@ def solve_arms_batch(points: npt.ArrayLike) -> FloatArray:
         ``LowerArm`` local to its ``UpperArm``; nan where not solvable.
     """
     d = segment_directions(points)  # (..., 4, 3): a->b for upper arms, b->c for forearms
-    rest = np.broadcast_to(REST_DIRECTIONS, d.shape)
+    b, c = d[..., 0::2, :], d[..., 1::2, :]  # (..., 2, 3): left arm, right arm
+    a = np.broadcast_to(REST_DIRECTIONS[0::2], b.shape)
+    q_u = rotation_between(a, b, _UP)  # eqs. 14-16
+    safe_u = np.where(np.isfinite(q_u).all(axis=-1, keepdims=True), q_u, _IDENTITY)
+    hinge = rotate(safe_u, _UP)  # the upper arm's up: perpendicular to b
+    q_bc = rotation_between(b, c, hinge)  # eqs. 17-19, in the torso frame
+    q_l = quaternion_multiply(quaternion_multiply(quaternion_conjugate(q_u), q_bc), q_u)
+    q_l = q_l / np.linalg.norm(q_l, axis=-1, keepdims=True)
     q = np.empty(d.shape[:-1] + (4,))
-    for upper, lower in ((0, 1), (2, 3)):
-        a, b, c = rest[..., upper, :], d[..., upper, :], d[..., lower, :]
-        q_u = rotation_between(a, b, _UP)  # eqs. 14-16
-        safe_u = np.where(np.isfinite(q_u).all(axis=-1, keepdims=True), q_u, _IDENTITY)
-        hinge = rotate(safe_u, _UP)  # the upper arm's up: perpendicular to b
-        q_bc = rotation_between(b, c, hinge)  # eqs. 17-19, in the torso frame
-        q_l = quaternion_multiply(quaternion_multiply(quaternion_conjugate(q_u), q_bc), q_u)
-        q[..., upper, :] = _positive_w(q_u)
-        q[..., lower, :] = _positive_w(q_l / np.linalg.norm(q_l, axis=-1, keepdims=True))
+    q[..., 0::2, :] = _positive_w(q_u)
+    q[..., 1::2, :] = _positive_w(q_l)
     return q
 
 
@@ -240,5 +253,5 @@ def elbow_angle(points: npt.ArrayLike) -> FloatArray:
     for s, e, h in ((RIGHT_SHOULDER, RIGHT_ELBOW, RIGHT_HAND), (LEFT_SHOULDER, LEFT_ELBOW, LEFT_HAND)):
         u = _unit(p[..., s, :] - p[..., e, :])
         v = _unit(p[..., h, :] - p[..., e, :])
-        out.append(np.degrees(np.arctan2(np.linalg.norm(np.cross(u, v), axis=-1), np.sum(u * v, axis=-1))))
+        out.append(np.degrees(np.arctan2(np.linalg.norm(_cross(u, v), axis=-1), np.sum(u * v, axis=-1))))
     return np.stack(out, axis=-1)
