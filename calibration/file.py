@@ -36,7 +36,7 @@ import numpy.typing as npt
 from armcap.files import atomic_write
 from armcap.types import FloatArray
 
-from .dlt import CalibrationError
+from .dlt import CalibrationError, decompose
 
 FORMAT = "armcap-calibration"
 #: The version this module writes.
@@ -117,8 +117,6 @@ class Calibration:
 
     def summary(self) -> str:
         """One line per camera: name, points, RMS error, focal length."""
-        from .dlt import decompose
-
         lines = []
         for i, cam in enumerate(self.cameras):
             try:
