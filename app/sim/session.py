@@ -1,0 +1,207 @@
+"""A simulated session: performer, script, two cameras, renderers and truth.
+
+Frames (see docs/design.md, "Simulator"): the truth's 3D points are in the
+interface page's body frame (origin midway between this performer's
+shoulder markers as seated at calibration, +X the performer's left, +Y up,
++Z toward the cameras, unit = this performer's shoulder width / 100).
+Internally the simulator works in metres with the same axes and origin
+("world"); ``Session.unit`` is the metres per body unit. The true cameras
+(:class:`~armcap.sim.camera.SimCamera`) map *world metres* to OpenCV camera
+coordinates, ``x_c = R @ (unit * X_body) + t``; ``projection_matrix(unit)``
+gives the 3x4 matrix for body-frame points and corner-origin pixels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable, Mapping
+
+import numpy as np
+
+from ..markers import MARKERS, REFERENCE_COLOURS, parse_colour
+from ..types import BoolArray, FloatArray, Image
+from .background import clear_colour, room
+from .body import Performer, primitives, skeleton
+from .camera import SimCamera, place_cameras
+from .render import Desk, Renderer
+from .script import SimError, build_script
+
+FPS = 30.0
+#: Exposure as a fraction of the frame time (motion blur length), noise pool margin.
+EXPOSURE, NOISE_MARGIN = 0.5, 24
+#: Blur: one sub-frame per this many pixels of streak, at most this many.
+BLUR_PX, BLUR_MAX = 2.5, 5
+#: A marker is visible when at least this fraction of its unoccluded projected area is.
+VISIBLE_FRACTION = 0.25
+
+
+@dataclass
+class Truth:
+    """Ground truth of a session (shapes for n frames).
+
+    Attributes:
+        points3d : (n, 6, 3) float, body frame units.
+        image : (n, 2, 6, 2) float, distorted corner-origin pixels of each marker centre per camera.
+        held_angle : (n,) float, the elbow angle (degrees, 180 = straight) a scenario holds still, nan elsewhere.
+        held_arms : (n, 2) bool, which arms (right, left) hold ``held_angle``.
+        visible : (n, 2, 6) bool (computed on first use): the centre is in
+            the image and at least 25% of the marker's unoccluded projected
+            area is seen.
+    """
+
+    points3d: FloatArray
+    image: FloatArray
+    held_angle: FloatArray
+    held_arms: BoolArray
+    _visible_fn: Callable[[], BoolArray] = field(repr=False, default=None)  # type: ignore[assignment]
+
+    @property
+    def visible(self) -> BoolArray:
+        return self._visible_fn()
+
+
+class Session:
+    """A simulated two-camera session (docs/design.md, "Simulator").
+
+    Args:
+        scenario: a name in :data:`armcap.sim.SCENARIOS`.
+        seconds: the length, or None for the scenario's default.
+        seed: the random seed; everything is deterministic for it.
+        proportion: how far each body segment may differ from nominal (0.04 = 4%).
+        pose_jitter: how far (degrees, <= 5) each calibration pose is held off the ideal.
+        sway: torso sway scale during free motion (1 = a few mm and degrees).
+        noise: sensor noise sigma in grey levels.
+        blur: whether fast motion is blurred.
+        desk: whether a desk top is in front of the performer.
+
+    Raises:
+        SimError: for an unknown scenario or option, or too short a length.
+    """
+
+    def __init__(self, scenario: str = "slow", seconds: float | None = None, seed: int = 0, *,
+                 proportion: float = 0.04, pose_jitter: float = 3.0, sway: float = 1.0, noise: float = 2.5,
+                 blur: bool = True, desk: bool = True, colours: Mapping[str, str] | None = None) -> None:
+        if not 0.0 <= proportion <= 0.12:
+            raise SimError(f"proportion must be within 0..0.12, got {proportion}")
+        if not 0.0 <= noise <= 20.0:
+            raise SimError(f"noise must be within 0..20 grey levels, got {noise}")
+        self.scenario, self.seed = scenario, int(seed)
+        self.fps = FPS
+        self.colours = dict(REFERENCE_COLOURS if colours is None else colours)
+        rgb = [parse_colour(self.colours[name], name) for name in MARKERS]
+        seeds = np.random.SeedSequence(self.seed).spawn(6)
+        rng = [np.random.default_rng(s) for s in seeds]
+        self.performer = Performer.random(rng[0], proportion)
+        self.script = build_script(scenario, seconds, rng[1], pose_jitter, sway, self.fps)
+        self.n_frames = int(round(self.script.duration * self.fps))
+        self.cameras: list[SimCamera] = place_cameras(rng[2])
+        self.size = self.cameras[0].size
+        self.unit = self.performer.unit
+        holds = self.script.pose_holds
+        self.pose_frames = np.array([int(round((a + b) / 2.0 * self.fps)) for a, b in holds])
+        self.motion_range = (int(round(holds[3, 1] * self.fps)), self.n_frames)
+        times = np.arange(self.n_frames) / self.fps
+        self._skeleton = skeleton(self.performer, self.script.arm_states(times), self.script.sway_at(times))
+        self._rgb = rgb
+        points = self._skeleton[:, :6] / self.unit
+        image = np.stack([cam.project(self._skeleton[:, :6]) for cam in self.cameras], axis=1)
+        held_angle = np.full(self.n_frames, np.nan)
+        held_arms = np.zeros((self.n_frames, 2), bool)
+        for start, end, angle, arms in self.script.holds:
+            sl = slice(int(np.ceil(start * self.fps - 1e-9)), min(int(np.floor(end * self.fps + 1e-9)) + 1, self.n_frames))
+            held_angle[sl], held_arms[sl] = angle, arms
+        self.truth = Truth(points, image, held_angle, held_arms, self._all_visible)
+        desk_rng, noise_rng = rng[3], rng[4]
+        desk_obj = Desk(clear_colour(desk_rng, (0.1, 0.45), (0.35, 0.7))) if desk else None
+        room_seeds = seeds[5].spawn(2)
+        self._renderers = [Renderer(cam, lambda w, h, s=s: room(np.random.default_rng(s), (w, h)), desk_obj)
+                           for cam, s in zip(self.cameras, room_seeds)]
+        self._id_renderers = [Renderer(cam, None, desk_obj, step=2) for cam in self.cameras]
+        w, h = self.size
+        self._noise = [np.clip(np.round(noise_rng.normal(8.0, noise, (h + NOISE_MARGIN, w + NOISE_MARGIN, 3))), 0, 16)
+                       .astype(np.uint8) if noise > 0 else None for _ in self.cameras]
+        self._subframes = self._blur_plan() if blur else np.ones(self.n_frames, int)
+        self._visible = np.zeros((self.n_frames, 2, len(MARKERS)), bool)
+        self._visible_done = np.zeros(self.n_frames, bool)
+
+    def _blur_plan(self) -> np.ndarray:
+        """Sub-frames per frame (n,) int: more when a marker's image moves fast."""
+        img = self.truth.image
+        speed = np.zeros(self.n_frames)
+        if self.n_frames > 1:
+            step = np.linalg.norm(np.diff(img, axis=0), axis=-1).max(axis=(1, 2))
+            speed[1:] = step
+            speed[:-1] = np.maximum(speed[:-1], step)
+        streak = speed * EXPOSURE
+        return np.where(streak < BLUR_PX, 1, np.clip(np.ceil(streak / BLUR_PX), 2, BLUR_MAX)).astype(int)
+
+    def _check(self, i: int) -> int:
+        if not 0 <= i < self.n_frames:
+            raise IndexError(f"frame {i} out of range 0..{self.n_frames - 1}")
+        return int(i)
+
+    def _frame_at(self, times: FloatArray) -> FloatArray:
+        return skeleton(self.performer, self.script.arm_states(times), self.script.sway_at(times))
+
+    def render(self, i: int) -> list[Image]:
+        """The two camera images of frame ``i``: [left, right], each (h, w, 3) uint8 BGR.
+
+        Raises:
+            IndexError: when ``i`` is not a frame of the session.
+        """
+        i = self._check(i)
+        n_sub = int(self._subframes[i])
+        if n_sub == 1:
+            frames = self._skeleton[i:i + 1]
+        else:
+            frames = self._frame_at((i + EXPOSURE * np.linspace(-0.5, 0.5, n_sub)) / self.fps)
+        prims = [primitives(self.performer, f, self._rgb) for f in frames]
+        rng = np.random.default_rng([self.seed, i])
+        out = []
+        for c, renderer in enumerate(self._renderers):
+            canvases = [renderer.render(p)[0] for p in prims]
+            canvas = canvases[0] if n_sub == 1 else \
+                (np.sum(np.stack(canvases), axis=0, dtype=np.uint16) // n_sub).astype(np.uint8)
+            noise = self._noise[c]
+            if noise is not None:
+                oy, ox = rng.integers(0, NOISE_MARGIN + 1, 2)
+                noise = noise[oy:oy + self.size[1], ox:ox + self.size[0]]
+            out.append(renderer.finish(canvas, noise))
+        return out
+
+    def frame_visibility(self, i: int) -> BoolArray:
+        """Visibility (2, 6) bool of the markers in frame ``i`` (see :class:`Truth`)."""
+        i = self._check(i)
+        if not self._visible_done[i]:
+            prims = primitives(self.performer, self._skeleton[i], self._rgb)
+            w, h = self.size
+            for c, renderer in enumerate(self._id_renderers):
+                _, ids, area = renderer.render(prims, shade=False)
+                seen = np.bincount(ids[ids >= 0].astype(np.intp), minlength=len(MARKERS))
+                uv = self.truth.image[i, c]
+                inside = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
+                full = np.array([area.get(m, 0) for m in range(len(MARKERS))])
+                self._visible[i, c] = inside & (seen >= VISIBLE_FRACTION * np.maximum(full, 1)) & (full > 0)
+            self._visible_done[i] = True
+        return self._visible[i]
+
+    def _all_visible(self) -> BoolArray:
+        for i in np.flatnonzero(~self._visible_done):
+            self.frame_visibility(int(i))
+        return self._visible
+
+    def info(self) -> dict:
+        """What session.json holds: frame rate, sizes, pose frames, the true cameras and the performer."""
+        return {
+            "fps": self.fps, "n_frames": self.n_frames, "size": list(self.size),
+            "pose_frames": [int(f) for f in self.pose_frames], "motion_range": [int(f) for f in self.motion_range],
+            "scenario": self.scenario, "seed": self.seed,
+            "body_unit_m": self.unit,
+            "camera_frame": "x_cam = R @ X + t with X in metres along the body frame's axes from its origin "
+                            "(X = body_unit_m * X_body); K and dist are OpenCV's (pixel centres at integers, "
+                            "add 0.5 for corner origin); P_body maps body-frame points to corner-origin "
+                            "undistorted pixels",
+            "cameras": [dict(name=name, **cam.to_json(self.unit)) for name, cam in zip(("left", "right"), self.cameras)],
+            "performer": {"shoulder_width_m": self.performer.shoulder_width, "upper_arm_m": self.performer.upper_arm,
+                          "forearm_m": self.performer.forearm},
+        }
