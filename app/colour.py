@@ -11,13 +11,16 @@ the marker, so sigma = 30 keeps the paper's meaning:
 - hue is an angle: its difference is taken round the circle (at most 90
   OpenCV units), so a red marker at H = 179 matches a pixel at H = 2;
 - the hue term is weighted by ``g = min(S, S0) / S0`` (1 when the pixel is
-  at least as saturated as the marker, 0 for grey). Hue is noise for grey
-  or dark-grey pixels; the S term still keeps those far from a saturated
-  marker.
+  at least as saturated as the marker, 0 for grey; 0 throughout for a grey
+  marker, S0 = 0). Hue is noise for grey or dark-grey pixels; the S term
+  still keeps those far from a saturated marker.
 
 Pixels are converted with ``cv2.cvtColor`` laid out as a ``(1, n, 3)``
 image: OpenCV converts one long row about 20 times faster than ``n`` rows
-of one pixel.
+of one pixel. :class:`SlotDistance` is the tracker's hot path: the same
+distance for many pixels, each against its own marker, in a few OpenCV
+calls on 8-bit data (numpy's per-channel arithmetic on interleaved
+channels costs several times more).
 """
 
 from __future__ import annotations
@@ -133,8 +136,8 @@ class ColourModel:
         dh = np.abs(diff[..., :1])
         np.minimum(dh, HUE_PERIOD - dh, out=dh)
         # Hue weight g = min(S, S0) / S0 (1 for marker-like pixels, 0 for grey).
-        s0 = np.maximum(ref[..., 1:2], 1.0)
-        dh *= np.minimum(f[..., 1:2], s0) / s0
+        s0 = ref[..., 1:2]
+        dh *= np.minimum(f[..., 1:2], s0) / np.maximum(s0, 1.0)
         diff[..., :1] = dh
         np.square(diff, out=diff)
         return diff.sum(axis=-1)
@@ -207,3 +210,59 @@ class ColourModel:
         return self.sq_distance(
             image if image.shape[-1] == 6 else self.features_image(image), marker  # type: ignore[arg-type]
         ) < np.float32(threshold) ** 2
+
+
+class SlotDistance:
+    """Eq. 2 (squared) for ``K`` slots of ``n`` pixels, slot ``k`` against its own marker.
+
+    Equal to :meth:`ColourModel.sq_distance` (up to float32 rounding of the
+    hue weight), computed with OpenCV on 8-bit data: the references are
+    whole 8-bit values, as they come from ``cvtColor`` of an 8-bit colour.
+
+    Args:
+        model: the colour model.
+        markers: ``(K,) int`` the marker of each slot.
+        n: pixels per slot.
+    """
+
+    def __init__(self, model: ColourModel, markers: npt.ArrayLike, n: int) -> None:
+        mk = np.asarray(markers, dtype=np.intp)
+        ref = np.rint(model.reference[mk]).astype(np.uint8)  # (K, 6)
+        self.n = int(n)
+        self._hsv = np.ascontiguousarray(np.broadcast_to(ref[:, None, :3], (mk.size, n, 3)))
+        self._ycc = np.ascontiguousarray(np.broadcast_to(ref[:, None, 3:], (mk.size, n, 3)))
+        inv = 1.0 / np.maximum(ref[:, 1].astype(np.float32), 1.0)
+        self._inv_s0 = np.ascontiguousarray(np.broadcast_to(inv[:, None], (mk.size, n)), dtype=np.float32)
+        self._sum_sv = np.array([[0.0, 1.0, 1.0]], np.float32)
+        self._sum_all = np.array([[1.0, 1.0, 1.0]], np.float32)
+
+    def __call__(self, pixels: npt.NDArray[np.uint8], slots: npt.NDArray[np.intp] | None = None) -> F32:
+        """Return the squared eq. 2 distances.
+
+        Args:
+            pixels: ``(1, m, 3) uint8`` BGR, the ``n`` pixels of each slot in
+                turn (``m = n * len(slots)``).
+            slots: ``(s,) int`` the slots, in the order of ``pixels``
+                (default all ``K``).
+
+        Returns:
+            ``(m,) float32``.
+        """
+        if slots is None:
+            rh, ry, inv = self._hsv, self._ycc, self._inv_s0
+        else:
+            rh, ry, inv = self._hsv[slots], self._ycc[slots], self._inv_s0[slots]
+        m = pixels.shape[1]
+        rh, ry, inv = rh.reshape(1, m, 3), ry.reshape(1, m, 3), inv.reshape(1, m)
+        hsv = cv2.cvtColor(pixels, cv2.COLOR_BGR2HSV)
+        ycc = cv2.cvtColor(pixels, cv2.COLOR_BGR2YCrCb)
+        a = cv2.absdiff(hsv, rh)
+        b = cv2.absdiff(ycc, ry)
+        d2 = cv2.transform(cv2.multiply(a, a, dtype=cv2.CV_32F), self._sum_sv)  # dS^2 + dV^2
+        d2 += cv2.transform(cv2.multiply(b, b, dtype=cv2.CV_32F), self._sum_all)  # dY^2 + dCr^2 + dCb^2
+        dh = cv2.extractChannel(a, 0)
+        np.minimum(dh, 180 - dh, out=dh)  # circular hue difference (dh <= 179)
+        gdh = cv2.multiply(dh, cv2.extractChannel(cv2.min(hsv, rh), 1), dtype=cv2.CV_32F)  # dh min(S, S0)
+        gdh *= inv  # g dh, g = min(S, S0) / S0
+        d2 += gdh * gdh
+        return d2.reshape(m)

@@ -13,11 +13,12 @@ top-left pixel's corner). One frame is:
 Speed: the noise of eq. 1 is read from a pool of standard normal numbers
 drawn once, at a random offset each frame (drawing 4 K N fresh normals
 costs about as much as the rest of a frame); resampling is one
-``np.searchsorted`` over all filters at once.
+``np.repeat`` of copy counts over all filters at once.
 """
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import numpy.typing as npt
 
@@ -35,7 +36,8 @@ class ParticleBank:
     Args:
         n_filters: K.
         n_particles: N.
-        size: ``(w, h)`` of the image; particles are kept inside it.
+        size: ``(w, h)`` of the image, or ``(K, 2)`` one per filter;
+            particles are kept inside it.
         pos_noise: standard deviation of the position noise of eq. 1, px.
         vel_noise: standard deviation of the velocity noise, px/frame.
         rng: the random generator (seeds the noise pool).
@@ -44,37 +46,48 @@ class ParticleBank:
         ValueError: on non-positive sizes or negative noise.
 
     Attributes:
-        state: ``(K, N, 4) float32`` particles ``(x, y, vx, vy)``.
+        state: ``(K, N, 4) float32`` particles ``(x, y, vx, vy)`` (a view).
         weights: ``(K, N) float32`` normalised weights (eq. 4).
+        sizes: ``(K, 2) int`` image ``(w, h)`` of each filter.
     """
 
     def __init__(
         self,
         n_filters: int,
         n_particles: int,
-        size: tuple[int, int],
+        size: tuple[int, int] | npt.ArrayLike,
         pos_noise: float = 4.0,
         vel_noise: float = 2.0,
         rng: np.random.Generator | None = None,
     ) -> None:
-        if n_filters < 1 or n_particles < 1 or min(size) < 1:
-            raise ValueError(f"need filters, particles and size >= 1, got {n_filters}, {n_particles}, {size}")
+        sizes = np.broadcast_to(np.asarray(size, dtype=np.int64).reshape(-1, 2), (max(int(n_filters), 1), 2))
+        if n_filters < 1 or n_particles < 1 or sizes.min() < 1:
+            raise ValueError(f"need filters, particles and sizes >= 1, got {n_filters}, {n_particles}, {size}")
         if pos_noise < 0 or vel_noise < 0:
             raise ValueError("noise must not be negative")
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.n_filters, self.n_particles = int(n_filters), int(n_particles)
-        self.size = (int(size[0]), int(size[1]))
+        self.sizes = sizes.copy()
         k, n = self.n_filters, self.n_particles
-        self.state: F32 = np.zeros((k, n, 4), np.float32)
-        self._spare: F32 = np.zeros_like(self.state)
+        # Stored component-major, (4, K, N): x, y, vx, vy each contiguous.
+        self._soa: F32 = np.zeros((4, k, n), np.float32)
+        self._spare: F32 = np.zeros((4, k * n), np.float32)
         self.weights: F32 = np.full((k, n), 1.0 / n, np.float32)
-        self._hi = np.array([self.size[0], self.size[1]], np.float32) * (1 - 1e-6)
-        self._lo = np.zeros(2, np.float32)
-        scale = np.array([pos_noise, pos_noise, vel_noise, vel_noise], np.float32)
-        self._pool: F32 = self.rng.standard_normal((POOL_FRAMES * k * n, 4), dtype=np.float32) * scale
-        self._grid = np.arange(n, dtype=np.float64) / n
-        self._row = np.arange(k)
-        self._identity = np.arange(k * n).reshape(k, n)
+        self._hi = (self.sizes.astype(np.float32) * np.float32(1 - 1e-6)).T[:, :, None]  # (2, K, 1)
+        scale = np.array([pos_noise, pos_noise, vel_noise, vel_noise], np.float32)[:, None]
+        self._pool: F32 = self.rng.standard_normal((4, POOL_FRAMES * k * n), dtype=np.float32) * scale
+        self._flat_index = np.arange(k * n)
+        self._grid_counts = np.arange(1, n + 1)  # one copy of each particle
+
+    @property
+    def state(self) -> F32:
+        """``(K, N, 4) float32`` view of the particles ``(x, y, vx, vy)`` (writable)."""
+        return self._soa.transpose(1, 2, 0)
+
+    @property
+    def xy(self) -> F32:
+        """``(2, K, N) float32`` view: particle x and y, each contiguous."""
+        return self._soa[:2]
 
     @property
     def positions(self) -> F32:
@@ -118,8 +131,9 @@ class ParticleBank:
 
     def clip(self) -> None:
         """Keep every particle inside the image: ``0 <= x < w``, ``0 <= y < h``."""
-        pos = self.state[..., :2]
-        np.clip(pos, self._lo, self._hi, out=pos)
+        pos = self._soa[:2]
+        np.maximum(pos, 0.0, out=pos)
+        np.minimum(pos, self._hi, out=pos)
 
     def predict(self, rng: np.random.Generator | None = None) -> None:
         """Move every particle by eq. 1: constant velocity plus noise, then clip.
@@ -130,40 +144,45 @@ class ParticleBank:
             rng: the generator choosing the noise (default: the bank's).
         """
         k, n = self.n_filters, self.n_particles
-        off = int((rng or self.rng).integers(0, self._pool.shape[0] - k * n + 1))
-        self.state[..., :2] += self.state[..., 2:]
-        self.state += self._pool[off : off + k * n].reshape(k, n, 4)
+        off = int((rng or self.rng).integers(0, self._pool.shape[1] - k * n + 1))
+        self._soa[:2] += self._soa[2:]
+        self._soa += self._pool[:, off : off + k * n].reshape(4, k, n)
         self.clip()
 
-    def weigh(self, likelihood: npt.ArrayLike) -> None:
+    def weigh(self, likelihood: npt.ArrayLike, ks: npt.ArrayLike | None = None) -> None:
         """Set the normalised weights of eq. 4 from unnormalised likelihoods.
 
         Args:
-            likelihood: ``(K, N)`` non-negative, proportional (per filter)
-                to eq. 3. A filter whose likelihoods are all zero gets
-                uniform weights.
+            likelihood: ``(K, N)`` (or ``(len(ks), N)``) non-negative,
+                proportional (per filter) to eq. 3. A filter whose
+                likelihoods are all zero gets uniform weights.
+            ks: the filters the rows are for (default all).
 
         Raises:
             ValueError: on a wrong shape.
         """
         w = np.asarray(likelihood, dtype=np.float32)
-        if w.shape != self.weights.shape:
-            raise ValueError(f"likelihood must have shape {self.weights.shape}, got {w.shape}")
+        rows = self.n_filters if ks is None else np.asarray(ks).size
+        if w.shape != (rows, self.n_particles):
+            raise ValueError(f"likelihood must have shape {(rows, self.n_particles)}, got {w.shape}")
         total = w.sum(axis=1, keepdims=True)
         empty = total[:, 0] <= 0
-        np.divide(w, np.where(empty[:, None], 1.0, total), out=self.weights)
-        if empty.any():
-            self.weights[empty] = 1.0 / self.n_particles
+        out = np.divide(w, np.where(empty[:, None], np.float32(1.0), total))
+        out[empty] = 1.0 / self.n_particles
+        if ks is None:
+            self.weights[...] = out
+        else:
+            self.weights[np.asarray(ks)] = out
 
     def estimate(self) -> FloatArray:
         """Return eq. 5: the weighted mean position of each filter, ``(K, 2)``."""
-        return np.einsum("kn,knd->kd", self.weights, self.state[..., :2], dtype=np.float64)
+        return np.einsum("kn,ckn->kc", self.weights, self._soa[:2]).astype(np.float64)
 
     def resample(self, which: npt.ArrayLike | None = None, rng: np.random.Generator | None = None) -> None:
         """Systematic resampling by the weights (sec. 3.2), all filters at once.
 
-        The weights are reset to uniform. ``state`` is a new array after
-        this call (views taken before it go stale).
+        The weights are reset to uniform. ``state`` is updated in place, so
+        views of it stay valid.
 
         Args:
             which: ``(K,) bool`` filters to resample (default all); the
@@ -171,16 +190,21 @@ class ParticleBank:
             rng: the generator to use (default: the bank's).
         """
         k, n = self.n_filters, self.n_particles
-        cum = np.cumsum(self.weights, axis=1, dtype=np.float64)
-        cum /= cum[:, -1:]
-        cum += self._row[:, None]
-        cum[:, -1] = self._row + 1.0  # exact row ends despite rounding
-        u = self._grid + ((rng or self.rng).random(k)[:, None] / n + self._row[:, None])
-        idx = np.searchsorted(cum.ravel(), u.ravel(), side="right").reshape(k, n)
-        np.minimum(idx, self._identity[:, -1:], out=idx)
+        # Needles u_j = (j + r) / n; particle i gets the needles in
+        # [C_{i-1}, C_i), i.e. ceil(n C_i - r) - ceil(n C_{i-1} - r) copies.
+        # Row-wise cumulative sums from one integral image (faster than np.cumsum).
+        integral = cv2.integral(self.weights, sdepth=cv2.CV_64F)
+        cum = integral[1:, 1:] - integral[:-1, 1:]
+        cum *= n / cum[:, -1:]
+        cum -= (rng or self.rng).random(k)[:, None]
+        upto = np.ceil(cum).astype(np.intp)
+        np.clip(upto, 0, n, out=upto)
+        upto[:, -1] = n  # exactly n per filter despite rounding
         if which is not None:
             keep = ~np.asarray(which, dtype=bool)
-            idx[keep] = self._identity[keep]
-        np.take(self.state.reshape(k * n, 4), idx.ravel(), axis=0, out=self._spare.reshape(k * n, 4))
-        self.state, self._spare = self._spare, self.state
+            upto[keep] = self._grid_counts
+        copies = np.diff(upto, axis=1, prepend=0)
+        idx = np.repeat(self._flat_index, copies.ravel())
+        np.take(self._soa.reshape(4, k * n), idx.ravel(), axis=1, out=self._spare)
+        np.copyto(self._soa.reshape(4, k * n), self._spare)  # in place: views stay valid
         self.weights.fill(1.0 / n)
