@@ -1,0 +1,334 @@
+"""All six markers in all cameras: particle filters plus recovery (secs. 3.1-3.3).
+
+One :class:`~armcap.particle.ParticleBank` holds ``K = cameras x 6``
+filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
+
+1. predict every particle (eq. 1);
+2. gather the pixels under all particles of a camera with one
+   nearest-pixel ``cv2.remap`` (a fancy index, but about twice as fast on
+   a frame not yet in cache) and convert them all with one HSV and one
+   YCrCb ``cvtColor``;
+3. eq. 2 distance to the filter's marker colour, eq. 3 likelihood, eq. 4
+   weights, eq. 5 estimate, systematic resampling;
+4. recovery (sec. 3.3): a filter with fewer than ``min_good`` particles of
+   high unnormalised likelihood (eq. 2 distance below ``good_distance``)
+   is lost: it reports nan and confidence 0, and each frame blobs of its
+   colour are searched (near its last position first, then the whole
+   image). A blob that another filter of the same colour already sits on
+   is skipped; on a free blob the filter is reseeded and measured again.
+
+Confidence is the fraction of particles of high likelihood divided by
+``CONFIDENT_FRACTION`` (the fraction a healthy filter on a fully visible
+marker keeps), clipped to [0, 1].
+
+For later 3D constraints, :meth:`Tracker.reseed` puts a filter at a given
+position and :meth:`Tracker.mark_lost` drops it into recovery.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping, Sequence
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from .colour import ColourModel, SlotDistance
+from .detect import TrackingError, detect_tpose, find_blobs
+from .markers import MARKERS
+from .particle import ParticleBank
+from .types import BoolArray, FloatArray, Image
+
+__all__ = ["Tracker", "TrackState", "TrackingError"]
+
+N_MARKERS = len(MARKERS)
+#: A healthy filter on a visible marker keeps about this fraction of good particles.
+CONFIDENT_FRACTION = 0.5
+#: Radius of the disc particles are seeded in at start, px.
+SEED_RADIUS = 8.0
+#: Half-width of the first recovery search box round the last position, px.
+NEAR_SEARCH = 60
+#: Subsampling of the whole-image recovery search.
+WIDE_STEP = 2
+#: A blob is taken by another filter whose estimate is this close (plus the blob radius), px.
+OCCUPIED_MARGIN = 6.0
+
+
+@dataclass
+class TrackState:
+    """The tracker's output for one frame.
+
+    Attributes:
+        points: ``(c, 6, 2) float`` marker estimates (eq. 5), nan where lost.
+        confidence: ``(c, 6) float`` in [0, 1], 0 where lost.
+        lost: ``(c, 6) bool``.
+    """
+
+    points: FloatArray
+    confidence: FloatArray
+    lost: BoolArray
+
+
+class Tracker:
+    """Track the six markers in every camera.
+
+    Args:
+        colours: marker name -> sRGB ``(r, g, b)`` (or ``"#rrggbb"``).
+        n_cameras: number of cameras.
+        particles: particles per filter (the paper: 1500).
+        sigma: eq. 3 standard deviation (the paper: 30).
+        seed: random seed (tracking is deterministic for a seed).
+        pos_noise: eq. 1 position noise, px.
+        vel_noise: eq. 1 velocity noise, px/frame.
+        good_distance: eq. 2 distance below which a particle counts as
+            high likelihood (default 2 sigma).
+        min_good: a filter with fewer good particles is lost (default 2 %).
+
+    Raises:
+        ValueError: on bad sizes or colours.
+    """
+
+    def __init__(
+        self,
+        colours: Mapping[str, Sequence[int] | str],
+        n_cameras: int = 2,
+        particles: int = 1500,
+        sigma: float = 30.0,
+        seed: int = 0,
+        pos_noise: float = 10.0,
+        vel_noise: float = 3.0,
+        good_distance: float | None = None,
+        min_good: int | None = None,
+    ) -> None:
+        if n_cameras < 1 or particles < 1 or not sigma > 0:
+            raise ValueError(f"need n_cameras, particles >= 1 and sigma > 0, got {n_cameras}, {particles}, {sigma}")
+        self.model = ColourModel(colours)
+        self.n_cameras, self.n_particles, self.sigma = int(n_cameras), int(particles), float(sigma)
+        self.pos_noise, self.vel_noise = float(pos_noise), float(vel_noise)
+        self.good_distance = 2.0 * self.sigma if good_distance is None else float(good_distance)
+        self.min_good = max(1, round(0.02 * particles)) if min_good is None else int(min_good)
+        self.rng = np.random.default_rng(seed)
+        k = self.n_cameras * N_MARKERS
+        self.marker_of = np.tile(np.arange(N_MARKERS), self.n_cameras)  # (K,)
+        self._all = np.arange(k)
+        # Pairs of filters of one camera whose markers share a colour.
+        pairs = [
+            (c * N_MARKERS + i, c * N_MARKERS + j)
+            for c in range(self.n_cameras)
+            for i in range(N_MARKERS)
+            for j in range(i + 1, N_MARKERS)
+            if self.model.group[i] == self.model.group[j]
+        ]
+        self._twins = tuple(np.array(p, dtype=np.intp).reshape(-1) for p in zip(*pairs)) if pairs else (
+            np.zeros(0, np.intp), np.zeros(0, np.intp))
+        self.bank: ParticleBank | None = None
+        self.lost: BoolArray = np.ones(k, bool)
+        self.last: FloatArray = np.full((k, 2), np.nan)  # last good estimate per filter
+        self.points: FloatArray = np.full((k, 2), np.nan)
+        self.confidence: FloatArray = np.zeros(k)
+        self._distance = SlotDistance(self.model, self.marker_of, self.n_particles)  # eq. 2, hot path
+
+    # -- set-up ---------------------------------------------------------------
+
+    def _check(self, images: Sequence[Image]) -> list[Image]:
+        if len(images) != self.n_cameras:
+            raise ValueError(f"need {self.n_cameras} images, got {len(images)}")
+        out = []
+        for c, img in enumerate(images):
+            if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
+                raise ValueError(f"image {c} must be (h, w, 3) uint8, got {img.shape} {img.dtype}")
+            out.append(np.ascontiguousarray(img))
+        return out
+
+    def start(self, images: Sequence[Image]) -> None:
+        """Find the markers in T-pose images (sec. 3.1) and seed every filter.
+
+        Args:
+            images: one ``(h, w, 3) uint8`` BGR image per camera.
+
+        Raises:
+            TrackingError: when a camera does not show all six markers in T-pose order.
+            ValueError: on a wrong number or kind of images.
+        """
+        imgs = self._check(images)
+        found = np.concatenate([detect_tpose(img, self.model, camera=c) for c, img in enumerate(imgs)])
+        sizes = np.repeat([[img.shape[1], img.shape[0]] for img in imgs], N_MARKERS, axis=0)
+        k = self.n_cameras * N_MARKERS
+        self.bank = ParticleBank(k, self.n_particles, sizes, self.pos_noise, self.vel_noise, rng=self.rng)
+        self.bank.reseed(np.arange(k), found, SEED_RADIUS)
+        self.lost[:] = False
+        self.last[:] = found
+        self.points[:] = found
+        self.confidence[:] = 1.0
+        m = k * self.n_particles
+        self._pix = np.empty((1, m, 3), np.uint8)
+        self._flat = [img.reshape(-1, 3) for img in imgs]
+
+    @property
+    def particles(self) -> FloatArray:
+        """``(c, 6, N, 2) float32`` view of the particle positions, for drawing."""
+        bank = self._require()
+        return bank.state[..., :2].reshape(self.n_cameras, N_MARKERS, self.n_particles, 2)
+
+    def _require(self) -> ParticleBank:
+        if self.bank is None:
+            raise RuntimeError("Tracker.start() must be called before update()")
+        return self.bank
+
+    # -- measurement ----------------------------------------------------------
+
+    def _sq_distance(self, imgs: list[Image], ks: npt.NDArray[np.intp] | None) -> npt.NDArray[np.float32]:
+        """Eq. 2 squared distance of every particle of filters ``ks`` (None = all).
+
+        Returns ``(len(ks), N) float32``, rows in ascending filter order.
+        """
+        bank = self._require()
+        n = self.n_particles
+        if ks is None:
+            xy, kk = bank.xy, self._all
+        else:
+            kk = np.sort(ks)
+            xy = bank.xy[:, kk]
+        pix = self._pix[:, : kk.size * n]
+        cams = kk // N_MARKERS
+        for c in range(self.n_cameras):  # one lookup per camera (rows of a camera are contiguous)
+            rows = np.flatnonzero(cams == c)
+            if rows.size:
+                lo, hi = rows[0] * n, (rows[-1] + 1) * n
+                # Nearest-pixel lookup: remap rounds, and pixel (col, row) is centred
+                # on (col + .5, row + .5), so x - .5 rounds to floor(x) = col.
+                mx = xy[0, rows[0] : rows[-1] + 1].reshape(1, -1) - np.float32(0.5)
+                my = xy[1, rows[0] : rows[-1] + 1].reshape(1, -1) - np.float32(0.5)
+                cv2.remap(imgs[c], mx, my, cv2.INTER_NEAREST, dst=pix[:, lo:hi], borderMode=cv2.BORDER_REPLICATE)
+        return self._distance(pix, None if ks is None else kk).reshape(kk.size, n)
+
+    # -- per frame ------------------------------------------------------------
+
+    def update(self, images: Sequence[Image]) -> TrackState:
+        """Track one frame (secs. 3.2-3.3).
+
+        Args:
+            images: one ``(h, w, 3) uint8`` BGR image per camera, the sizes
+                of the start images.
+
+        Returns:
+            The frame's :class:`TrackState`.
+
+        Raises:
+            RuntimeError: before :meth:`start`.
+            ValueError: on a wrong number or kind of images.
+        """
+        bank = self._require()
+        imgs = self._check(images)
+        bank.predict()
+        d2 = self._sq_distance(imgs, None)
+        good = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
+        self.lost |= good < self.min_good
+        self._weigh(np.arange(bank.n_filters), d2)
+        if self.lost.any():
+            good = self._recover(imgs, good)
+        live = ~self.lost
+        est = bank.estimate()
+        bank.resample(which=live)
+        self.points[:] = np.where(live[:, None], est, np.nan)
+        self.last[live] = est[live]
+        self._fix_duplicates(good)
+        live = ~self.lost
+        self.points[~live] = np.nan
+        self.confidence[:] = np.where(live, np.minimum(1.0, good / (CONFIDENT_FRACTION * self.n_particles)), 0.0)
+        c = self.n_cameras
+        return TrackState(
+            points=self.points.reshape(c, N_MARKERS, 2).copy(),
+            confidence=self.confidence.reshape(c, N_MARKERS).copy(),
+            lost=self.lost.reshape(c, N_MARKERS).copy(),
+        )
+
+    def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
+        """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""
+        w = d2 - d2.min(axis=1, keepdims=True)
+        w *= np.float32(-0.5 / self.sigma**2)
+        np.exp(w, out=w)
+        self._require().weigh(w, None if ks.size == self.bank.n_filters else ks)
+
+    # -- recovery (sec. 3.3) --------------------------------------------------
+
+    def _occupied(self, k: int, centre: FloatArray, radius: float) -> bool:
+        """Whether another live filter of ``k``'s colour and camera sits on a blob."""
+        cam, m = divmod(k, N_MARKERS)
+        for other in self.model.members(m):
+            j = cam * N_MARKERS + other
+            if j != k and not self.lost[j] and np.hypot(*(self.last[j] - centre)) < radius + OCCUPIED_MARGIN:
+                return True
+        return False
+
+    def _free_blob(self, img: Image, k: int, roi: tuple[int, int, int, int] | None, step: int) -> tuple[FloatArray, float] | None:
+        """The best free blob of filter ``k``'s colour: nearest to its last position, else largest."""
+        centres, areas = find_blobs(img, self.model, int(self.marker_of[k]), roi=roi, step=step)
+        radii = np.sqrt(areas / np.pi)
+        order = np.arange(len(areas))
+        if roi is not None and np.all(np.isfinite(self.last[k])):
+            order = np.argsort(np.hypot(*(centres - self.last[k]).T))
+        for i in order:
+            if not self._occupied(k, centres[i], radii[i]):
+                return centres[i], float(radii[i])
+        return None
+
+    def _recover(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> npt.NDArray[np.intp]:
+        """Re-detect and reseed the lost filters; return the updated good counts."""
+        bank = self._require()
+        reseeded: list[int] = []
+        for k in np.flatnonzero(self.lost):
+            img = imgs[k // N_MARKERS]
+            blob = None
+            if np.all(np.isfinite(self.last[k])):
+                x, y = self.last[k]
+                blob = self._free_blob(img, k, (int(x) - NEAR_SEARCH, int(y) - NEAR_SEARCH,
+                                                int(x) + NEAR_SEARCH, int(y) + NEAR_SEARCH), 1)
+            if blob is None:
+                blob = self._free_blob(img, k, None, WIDE_STEP)
+            if blob is not None:
+                bank.reseed([k], blob[0][None], max(2.0, 0.8 * blob[1]))
+                reseeded.append(int(k))
+            elif np.all(np.isfinite(self.last[k])):
+                bank.reseed([k], self.last[k][None], SEED_RADIUS)  # park at the last position
+        if reseeded:
+            ks = np.array(reseeded)
+            d2 = self._sq_distance(imgs, ks)
+            good = good.copy()
+            good[ks] = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
+            self._weigh(ks, d2)
+            self.lost[ks] = good[ks] < self.min_good
+        return good
+
+    def _fix_duplicates(self, good: npt.NDArray[np.intp]) -> None:
+        """Two live filters of one colour on one spot: the weaker is lost."""
+        a, b = self._twins
+        if a.size == 0:
+            return
+        gap = self.points[a] - self.points[b]
+        close = np.flatnonzero(np.einsum("ij,ij->i", gap, gap) < OCCUPIED_MARGIN**2)  # nan -> False
+        for i in close:
+            ka, kb = a[i], b[i]
+            if not (self.lost[ka] or self.lost[kb]):
+                self.lost[kb if good[kb] <= good[ka] else ka] = True
+
+    # -- hooks ----------------------------------------------------------------
+
+    def reseed(self, camera: int, marker: int, position: Sequence[float], spread: float = SEED_RADIUS) -> None:
+        """Put one filter's particles round a given position (e.g. from 3D constraints).
+
+        Args:
+            camera: camera index.
+            marker: marker index.
+            position: ``(2,)`` pixel position.
+            spread: seeding disc radius, px.
+        """
+        k = camera * N_MARKERS + marker
+        self._require().reseed([k], np.asarray(position, float)[None], spread)
+        self.lost[k] = False
+        self.last[k] = position
+
+    def mark_lost(self, camera: int, marker: int) -> None:
+        """Drop one filter into recovery from the next frame on."""
+        self.lost[camera * N_MARKERS + marker] = True

@@ -1,0 +1,138 @@
+"""The tracker on synthetic moving discs: following, occlusion, recovery."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from armcap.markers import MARKERS, REFERENCE_COLOURS, parse_colour
+from armcap.tracker import Tracker, TrackingError
+
+COLOURS = {name: parse_colour(REFERENCE_COLOURS[name]) for name in MARKERS}
+BASE = np.array([(80, 250), (180, 246), (270, 240), (370, 238), (460, 233), (560, 228)], float)
+RADII = [19, 14, 12, 12, 14, 20]  # gloves ~40 px, bands ~25 px wide
+
+
+def truth(i: int, cam: int) -> np.ndarray:
+    """(6, 2) disc centres (corner-origin pixels) at frame i: slow Lissajous, <= ~8 px/frame."""
+    t = i / 30.0
+    k = np.arange(6)
+    off = np.stack([50 * np.sin(2 * np.pi * 0.5 * t + k), 60 * np.sin(2 * np.pi * 0.5 * t + 2 * k)], axis=1)
+    return BASE + off + cam * np.array([5.0, 10.0])
+
+
+class Scene:
+    """Noisy backgrounds and anti-aliased discs at sub-pixel centres."""
+
+    def __init__(self, seed: int = 0) -> None:
+        rng = np.random.default_rng(seed)
+        self.bg = [
+            np.clip(np.array([95, 105, 115]) + rng.normal(0, 8, (480, 640, 3)), 0, 255).astype(np.uint8)
+            for _ in range(3)
+        ]
+
+    def render(self, i: int, cam: int, hide: tuple[int, ...] = ()) -> np.ndarray:
+        img = self.bg[(i + cam) % 3].copy()
+        for m, (p, r) in enumerate(zip(truth(i, cam), RADII)):
+            if m not in hide:
+                r_, g, b = COLOURS[MARKERS[m]]
+                # cv2 coordinates put pixel centres at integers: subtract 0.5.
+                centre = tuple(int(round((v - 0.5) * 16)) for v in p)
+                cv2.circle(img, centre, r * 16, (b, g, r_), -1, lineType=cv2.LINE_AA, shift=4)
+        return img
+
+    def frame(self, i: int, hide: tuple[int, ...] = ()) -> list[np.ndarray]:
+        return [self.render(i, 0, hide), self.render(i, 1, hide)]
+
+
+def errors(points: np.ndarray, i: int) -> np.ndarray:
+    """(2, 6) distance of the estimates to the truth."""
+    return np.hypot(*(points - np.stack([truth(i, 0), truth(i, 1)])).transpose(2, 0, 1))
+
+
+def test_follows_moving_discs_for_100_frames() -> None:
+    scene = Scene()
+    tracker = Tracker(COLOURS, n_cameras=2, seed=1)
+    tracker.start(scene.frame(0))
+    errs = []
+    for i in range(100):
+        state = tracker.update(scene.frame(i))
+        assert state.points.shape == (2, 6, 2) and state.confidence.shape == (2, 6)
+        errs.append(errors(state.points, i))
+        assert not state.lost.any()
+        assert np.all(state.confidence > 0.3) and np.all(state.confidence <= 1.0)
+    errs = np.array(errs)
+    assert np.all(np.isfinite(errs))
+    assert errs[5:].max() < 4.0  # after the velocity has settled
+    assert errs.max() < 6.0
+    assert errs.mean() < 1.5
+    parts = tracker.particles
+    assert parts.shape == (2, 6, 1500, 2)
+    # The particles are drawn round the estimate.
+    np.testing.assert_allclose(parts.mean(axis=2), state.points, atol=4.0)
+
+
+def test_start_on_the_first_frame_then_update_it_again() -> None:
+    scene = Scene(1)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=0)
+    tracker.start(scene.frame(0))
+    state = tracker.update(scene.frame(0))
+    assert np.all(errors(state.points, 0) < 1.5)
+
+
+def test_hidden_marker_is_lost_then_reacquired() -> None:
+    scene = Scene(2)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=2)
+    tracker.start(scene.frame(0))
+    hidden = (2, 5)  # a shared-colour band and a glove
+    for i in range(120):
+        hide = hidden if 40 <= i < 50 else ()
+        state = tracker.update(scene.frame(i, hide))
+        err = errors(state.points, i)
+        others = [m for m in range(6) if m not in hidden]
+        assert np.all(err[:, others] < 6.0), (i, err)
+        if 40 <= i < 50:
+            assert np.all(np.isnan(state.points[:, hidden])), i
+            assert np.all(state.confidence[:, hidden] == 0.0)
+            assert np.all(state.lost[:, hidden])
+        elif i >= 53:  # re-acquired within a few frames of reappearing
+            assert np.all(err < 6.0), (i, err)
+            assert np.all(state.confidence[:, hidden] > 0.3)
+
+
+def test_shared_colour_is_not_reseeded_onto_its_twin() -> None:
+    # right_shoulder (pink) hidden for good: its filter must not jump onto
+    # left_elbow, the other pink marker, which another filter tracks.
+    scene = Scene(3)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=3)
+    tracker.start(scene.frame(0))
+    for i in range(40):
+        state = tracker.update(scene.frame(i, hide=(2,) if i >= 5 else ()))
+        if i >= 5:
+            assert np.all(np.isnan(state.points[:, 2]))
+            assert np.all(errors(state.points, i)[:, 4] < 6.0)
+
+
+def test_reseed_hook_places_a_filter() -> None:
+    scene = Scene(4)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=4)
+    tracker.start(scene.frame(0))
+    tracker.update(scene.frame(0))
+    tracker.mark_lost(1, 3)
+    state = tracker.update(scene.frame(1, hide=(3,)))
+    assert np.isnan(state.points[1, 3, 0])
+    tracker.reseed(1, 3, truth(2, 1)[3])
+    state = tracker.update(scene.frame(2))
+    assert errors(state.points, 2)[1, 3] < 3.0
+
+
+def test_start_errors() -> None:
+    scene = Scene(5)
+    tracker = Tracker(COLOURS, n_cameras=2)
+    with pytest.raises(RuntimeError):
+        tracker.update(scene.frame(0))
+    with pytest.raises(TrackingError, match="camera 1: left_elbow not seen"):
+        tracker.start([scene.render(0, 0), scene.render(0, 1, hide=(4,))])
+    with pytest.raises(ValueError):
+        tracker.start([scene.render(0, 0)])
