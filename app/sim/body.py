@@ -149,7 +149,7 @@ def skeleton(performer: Performer, arms: FloatArray, sway: FloatArray) -> FloatA
 class Primitive:
     """One solid of the body, world metres.
 
-    ``kind`` is ``"sphere"`` (a = centre, r), ``"capsule"`` and
+    ``kind`` is ``"capsule"`` and
     ``"cylinder"`` (a, b = axis ends, r; the cylinder is capped flat) or
     ``"ellipsoid"`` (a = centre, axes = (3, 3) rows of semi-axis vectors).
     ``marker`` is the marker index it shows, or -1.
@@ -168,32 +168,43 @@ def _unit(v: FloatArray) -> FloatArray:
     return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
-def primitives(performer: Performer, frame: FloatArray, colours: list[tuple[int, int, int]]) -> list[Primitive]:
-    """The solids of the performer in one frame.
+def _torso_axes(frame: FloatArray) -> tuple[FloatArray, FloatArray]:
+    return (frame[2] + frame[3]) / 2.0, frame[6:]
+
+
+def torso_primitives(performer: Performer, frame: FloatArray) -> list[Primitive]:
+    """The torso, shoulders, neck, head and hair in one frame.
 
     Args:
         performer: the proportions.
         frame : (9, 3) float, one row of :func:`skeleton`.
-        colours: the six marker colours (RGB) in marker order.
-
-    Returns:
-        the torso, neck, head, arms, gloves and bands as primitives.
     """
-    m = frame[:6]
-    ax = frame[6:]  # torso axes as rows: X, Y, Z
-    mid = (m[2] + m[3]) / 2.0
+    mid, ax = _torso_axes(frame)
     w = performer.shoulder_width
 
     def at(x: float, y: float, z: float) -> FloatArray:
         return mid + x * ax[0] + y * ax[1] + z * ax[2]
 
-    prims = [
-        Primitive("ellipsoid", SHIRT, at(0, -0.25, -0.03), axes=np.array([0.42 * w * ax[0], 0.31 * ax[1], 0.11 * ax[2]])),
+    return [
+        Primitive("ellipsoid", SHIRT, at(0, -0.25, -0.03), axes=np.array([0.44 * w * ax[0], 0.31 * ax[1], 0.12 * ax[2]])),
         Primitive("capsule", SHIRT, at(-0.5 * w + 0.02, -0.02, -0.02), at(0.5 * w - 0.02, -0.02, -0.02), 0.055),
         Primitive("capsule", SKIN, at(0, 0.0, -0.02), at(0, 0.1, -0.01), 0.048),
-        Primitive("ellipsoid", SKIN, at(0, 0.2, 0.0), axes=np.array([0.075 * ax[0], 0.105 * ax[1], 0.09 * ax[2]])),
-        Primitive("ellipsoid", HAIR, at(0, 0.225, -0.018), axes=np.array([0.081 * ax[0], 0.1 * ax[1], 0.092 * ax[2]])),
+        Primitive("ellipsoid", SKIN, at(0, 0.2, 0.0), axes=np.array([0.078 * ax[0], 0.108 * ax[1], 0.092 * ax[2]])),
+        Primitive("ellipsoid", HAIR, at(0, 0.226, -0.018), axes=np.array([0.084 * ax[0], 0.102 * ax[1], 0.094 * ax[2]])),
     ]
+
+
+def arm_primitives(performer: Performer, frame: FloatArray, colours: list[tuple[int, int, int]]) -> list[Primitive]:
+    """Both arms in one frame: sleeves, forearms, gloves, elbow and shoulder bands.
+
+    Args:
+        performer: the proportions.
+        frame : (9, 3) float, one row of :func:`skeleton`.
+        colours: the six marker colours (RGB) in marker order.
+    """
+    m = frame[:6]
+    _, ax = _torso_axes(frame)
+    prims = []
     for sh, el, ha in ((2, 1, 0), (3, 4, 5)):
         upper = _unit(m[el] - m[sh])
         fore = _unit(m[ha] - m[el])
@@ -209,3 +220,8 @@ def primitives(performer: Performer, frame: FloatArray, colours: list[tuple[int,
                                marker=el))
         prims.append(Primitive("cylinder", colours[sh], m[sh] - 0.035 * upper, m[sh] + 0.035 * upper, 0.062, marker=sh))
     return prims
+
+
+def primitives(performer: Performer, frame: FloatArray, colours: list[tuple[int, int, int]]) -> list[Primitive]:
+    """All solids of the performer in one frame: :func:`torso_primitives` then :func:`arm_primitives`."""
+    return torso_primitives(performer, frame) + arm_primitives(performer, frame, colours)

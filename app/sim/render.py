@@ -12,6 +12,10 @@ and sensor noise is added.
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from typing import Callable
+
 import cv2
 import numpy as np
 
@@ -23,7 +27,7 @@ from .camera import SimCamera
 #: World light direction (toward the light: above, in front, a little to the left), ambient and diffuse.
 LIGHT = np.array([0.35, 0.75, 0.9]) / np.linalg.norm([0.35, 0.75, 0.9])
 AMBIENT, DIFFUSE = 0.42, 0.68
-NO_MARKER, BACKGROUND = -1, -2
+BACKGROUND = -2
 
 
 class Desk:
@@ -32,6 +36,30 @@ class Desk:
     def __init__(self, colour: tuple[int, int, int], top: float = -0.42, near: float = 0.12, far: float = 0.9,
                  half: float = 1.1) -> None:
         self.colour, self.top, self.near, self.far, self.half = colour, top, near, far, half
+
+
+@dataclass
+class Layer:
+    """A z-buffered render: depth, palette index and n.L per ray pixel, and where it drew.
+
+    Attributes:
+        z : (H, W) float32 distance along each ray (inf = room).
+        pid : (H, W) int16 palette index of the nearest solid, -2 the room or desk.
+        shade : (H, W) float32 n.L of that surface point.
+        area: marker index -> its unoccluded projected area in ray pixels.
+        region: (x0, x1, y0, y1) box round everything drawn, or None.
+    """
+
+    z: np.ndarray
+    pid: np.ndarray
+    shade: np.ndarray
+    area: dict[int, int]
+    region: tuple[int, int, int, int] | None
+
+    def grow(self, box: tuple[int, int, int, int]) -> None:
+        """Extend :attr:`region` to cover ``box``."""
+        r = self.region
+        self.region = box if r is None else (min(r[0], box[0]), max(r[1], box[1]), min(r[2], box[2]), max(r[3], box[3]))
 
 
 class Renderer:
@@ -44,7 +72,7 @@ class Renderer:
         step: ray spacing in pixels (2 for a quarter-resolution ID pass).
     """
 
-    def __init__(self, camera: SimCamera, room: "callable", desk: Desk | None, step: int = 1) -> None:
+    def __init__(self, camera: SimCamera, room: Callable[[int, int], Image] | None, desk: Desk | None, step: int = 1) -> None:
         self.camera = camera
         w, h = camera.size
         K, dist = camera.K, camera.dist
@@ -67,6 +95,7 @@ class Renderer:
         rays[..., 0], rays[..., 1], rays[..., 2] = x[None, :], y[:, None], 1.0
         rays /= np.linalg.norm(rays, axis=-1, keepdims=True)
         self.rays = rays.astype(np.float32)
+        self.planes = tuple(np.ascontiguousarray(self.rays[..., k]) for k in range(3))
         self.light = camera.R @ LIGHT
         self.depth0 = np.full(self.rays.shape[:2], np.inf, np.float32)
         self.background = room(cw, ch)[::step, ::step].copy() if room is not None else \
@@ -87,86 +116,157 @@ class Renderer:
         self.depth0[on] = t[on]
         self.background[on] = col[on]
 
-    def _bbox(self, corners: FloatArray) -> tuple[int, int, int, int] | None:
-        """Ray-grid index box (x0, x1, y0, y1) of camera-frame points (k, 3), or None if unseen."""
-        if np.any(corners[:, 2] < 0.05):
+    def _box(self, centre: FloatArray, axes: FloatArray) -> tuple[int, int, int, int] | None:
+        """Exact ray-grid index box (x0, x1, y0, y1) of an ellipsoid's projection, or None if unseen.
+
+        Args:
+            centre : (3,) float, camera frame.
+            axes : (3, 3) float, semi-axis vectors as rows, camera frame.
+
+        The tangent planes ``X = x Z`` of the ellipsoid satisfy
+        ``pi^T Q* pi = 0`` with the dual quadric ``Q* = A^T A - c c^T``.
+        """
+        S = axes.T @ axes - np.outer(centre, centre)
+        if S[2, 2] >= 0:  # the camera is inside or beside the solid
             return None
         K = self.camera.K
         px, py = self.pad
-        u = corners[:, 0] / corners[:, 2] * K[0, 0] + K[0, 2] + px
-        v = corners[:, 1] / corners[:, 2] * K[1, 1] + K[1, 2] + py
+        out = []
+        for i, (f, c0, p) in enumerate(((K[0, 0], K[0, 2], px), (K[1, 1], K[1, 2], py))):
+            disc = S[i, 2] ** 2 - S[i, i] * S[2, 2]
+            root = np.sqrt(max(disc, 0.0))
+            lo, hi = sorted(((S[i, 2] + root) / S[2, 2], (S[i, 2] - root) / S[2, 2]))
+            out += [(lo * f + c0 + p) / self.step, (hi * f + c0 + p) / self.step]
         gh, gw = self.rays.shape[:2]
-        x0, x1 = max(int(np.floor(u.min() / self.step)), 0), min(int(np.ceil(u.max() / self.step)) + 1, gw)
-        y0, y1 = max(int(np.floor(v.min() / self.step)), 0), min(int(np.ceil(v.max() / self.step)) + 1, gh)
+        x0, x1 = max(int(np.floor(out[0])) - 1, 0), min(int(np.ceil(out[1])) + 2, gw)
+        y0, y1 = max(int(np.floor(out[2])) - 1, 0), min(int(np.ceil(out[3])) + 2, gh)
         return (x0, x1, y0, y1) if x1 > x0 and y1 > y0 else None
 
-    def _cast(self, prim: Primitive) -> tuple[tuple[int, int, int, int], np.ndarray, np.ndarray] | None:
-        """Camera-frame ray cast of one primitive: its box, t and n.L inside it."""
-        R, t = self.camera.R, self.camera.t
-        a = R @ prim.a + t
+    def _boxes(self, prim: Primitive, a: FloatArray, b: FloatArray | None,
+               axes: FloatArray | None) -> list[tuple[int, int, int, int]]:
+        """Index boxes covering a primitive: one for an ellipsoid, one per piece of a long limb."""
         if prim.kind == "ellipsoid":
-            axes = prim.axes @ R.T
-            ext = np.sqrt((axes ** 2).sum(axis=0))
-            lo, hi = a - ext, a + ext
-        else:
-            b = R @ prim.b + t
-            lo, hi = np.minimum(a, b) - prim.r, np.maximum(a, b) + prim.r
-        corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-        box = self._bbox(corners)
-        if box is None:
-            return None
-        x0, x1, y0, y1 = box
-        d = self.rays[y0:y1, x0:x1]
-        if prim.kind == "ellipsoid":
-            tt, ndl = raycast.ellipsoid(d, a, axes, self.light)
-        elif prim.kind == "capsule":
-            tt, ndl = raycast.capsule(d, a, b, prim.r, self.light)
-        else:
-            tt, ndl = raycast.cylinder(d, a, b, prim.r, self.light)
-        return box, tt, ndl
+            box = self._box(a, axes)
+            return [] if box is None else [box]
+        pieces = 2 if prim.kind == "capsule" and np.linalg.norm(b - a) > 4 * prim.r else 1
+        ends = [a + (b - a) * k / pieces for k in range(pieces + 1)]
+        spheres = [self._sphere_box(p, prim.r) for p in ends]
+        boxes = []
+        for ba, bb in zip(spheres[:-1], spheres[1:]):
+            if ba is None or bb is None:
+                continue
+            boxes.append((min(ba[0], bb[0]), max(ba[1], bb[1]), min(ba[2], bb[2]), max(ba[3], bb[3])))
+        return boxes
 
-    def render(self, prims: list[Primitive], shade: bool = True) -> tuple[Image | None, np.ndarray, dict[int, int]]:
-        """Render primitives over the static scene.
+    def _sphere_box(self, c: FloatArray, r: float) -> tuple[int, int, int, int] | None:
+        """:meth:`_box` of a sphere (centre c (3,) camera frame, radius r), in plain floats."""
+        cx, cy, cz = float(c[0]), float(c[1]), float(c[2])
+        den = cz * cz - r * r
+        if cz <= 0 or den <= 0:
+            return None
+        K = self.camera.K
+        px, py = self.pad
+        gh, gw = self.rays.shape[:2]
+        out = []
+        for q, f, c0, p in ((cx, K[0, 0], K[0, 2], px), (cy, K[1, 1], K[1, 2], py)):
+            root = r * math.sqrt(max(q * q + cz * cz - r * r, 0.0))
+            out += [((q * cz - root) / den * f + c0 + p) / self.step, ((q * cz + root) / den * f + c0 + p) / self.step]
+        x0, x1 = max(int(math.floor(out[0])) - 1, 0), min(int(math.ceil(out[1])) + 2, gw)
+        y0, y1 = max(int(math.floor(out[2])) - 1, 0), min(int(math.ceil(out[3])) + 2, gh)
+        return (x0, x1, y0, y1) if x1 > x0 and y1 > y0 else None
+
+    def layer(self, prims: list[Primitive], base: "Layer | None" = None, offset: int = 0,
+              count: bool = False) -> "Layer":
+        """Z-buffer primitives over the static scene (or over ``base``).
 
         Args:
             prims: the solids, any order (the z-buffer sorts them out).
-            shade: False for the ID buffer only.
+            base: a layer to draw over (copied), e.g. the cached torso.
+            offset: the index of ``prims[0]`` in the caller's palette.
+            count: whether to count each marker's unoccluded area (``Layer.area``).
 
         Returns:
-            canvas : (H, W, 3) uint8 BGR pinhole image (None when not shaded);
-            ids : (H, W) int8, the marker each pixel shows, -1 another part of
-            the body, -2 the room or desk;
-            area: marker index -> its unoccluded projected area in ray pixels.
+            the new layer.
         """
-        zbuf = self.depth0.copy()
-        ids = np.full(zbuf.shape, BACKGROUND, np.int8)
-        canvas = self.background.copy() if shade else None
-        area: dict[int, int] = {}
-        for prim in prims:
-            cast = self._cast(prim)
-            if cast is None:
-                if prim.marker >= 0:
-                    area[prim.marker] = 0
-                continue
-            (x0, x1, y0, y1), tt, ndl = cast
-            zs = zbuf[y0:y1, x0:x1]
+        if base is None:
+            out = Layer(self.depth0.copy(), np.full(self.depth0.shape, BACKGROUND, np.int16),
+                        np.zeros(self.depth0.shape, np.float32), {}, None)
+        else:
+            out = Layer(base.z.copy(), base.pid.copy(), base.shade.copy(), dict(base.area), base.region)
+        R, t = self.camera.R, self.camera.t
+        with np.errstate(invalid="ignore", divide="ignore"):
+            for k, prim in enumerate(prims):
+                self._draw(out, prim, offset + k, R @ prim.a + t, None if prim.b is None else R @ prim.b + t,
+                           None if prim.axes is None else prim.axes @ R.T, count)
+        return out
+
+    def _draw(self, out: "Layer", prim: Primitive, index: int, a: FloatArray, b: FloatArray | None,
+              axes: FloatArray | None, count: bool) -> None:
+        """Cast one primitive (camera-frame a, b, axes) into ``out`` with the depth test."""
+        boxes = self._boxes(prim, a, b, axes)
+        if count and prim.marker >= 0:
+            out.area.setdefault(prim.marker, 0)
+        for x0, x1, y0, y1 in boxes:
+            d = tuple(p[y0:y1, x0:x1] for p in self.planes)
+            if prim.kind == "ellipsoid":
+                tt, ndl = raycast.ellipsoid(d, a, axes, self.light)
+            elif prim.kind == "capsule":
+                tt, ndl = raycast.capsule(d, a, b, prim.r, self.light)
+            else:
+                tt, ndl = raycast.cylinder(d, a, b, prim.r, self.light)
+            zs = out.z[y0:y1, x0:x1]
             win = tt < zs
-            if prim.marker >= 0:
-                area[prim.marker] = int(np.count_nonzero(np.isfinite(tt)))
+            if count and prim.marker >= 0:
+                out.area[prim.marker] += int(np.count_nonzero(np.isfinite(tt)))
             np.copyto(zs, tt, where=win)
-            ids[y0:y1, x0:x1][win] = prim.marker
-            if canvas is not None:
-                light = np.float32(AMBIENT) + np.float32(DIFFUSE) * np.maximum(ndl, np.float32(0.0))
-                bgr = np.array(prim.colour[::-1], np.float32)
-                col = np.minimum(light[..., None] * bgr, np.float32(255.0)).astype(np.uint8)
-                np.copyto(canvas[y0:y1, x0:x1], col, where=win[..., None])
-        return canvas, ids, area
+            np.copyto(out.pid[y0:y1, x0:x1], np.int16(index), where=win)
+            np.copyto(out.shade[y0:y1, x0:x1], ndl, where=win)
+            out.grow((x0, x1, y0, y1))
+
+    def compose(self, layer: "Layer", lut: np.ndarray) -> Image:
+        """Shade a layer's body pixels over the room: the pinhole canvas (H, W, 3) uint8 BGR.
+
+        Lambert shading, ``AMBIENT + DIFFUSE * max(n.L, 0)`` times the colour.
+
+        Args:
+            layer: from :meth:`layer`.
+            lut : (1, 256, 3) uint8, BGR colour of palette index ``i`` at ``i + 2``.
+        """
+        canvas = self.background.copy()
+        if layer.region is None:
+            return canvas
+        x0, x1, y0, y1 = layer.region
+        idx = (layer.pid[y0:y1, x0:x1] + 2).astype(np.uint8)
+        col = cv2.LUT(cv2.merge([idx, idx, idx]), lut)
+        top = AMBIENT + DIFFUSE
+        light = cv2.convertScaleAbs(cv2.max(layer.shade[y0:y1, x0:x1], 0.0), alpha=DIFFUSE * 255.0 / top,
+                                    beta=AMBIENT * 255.0 / top)
+        lit = cv2.multiply(col, cv2.merge([light, light, light]), scale=top / 255.0)
+        cv2.copyTo(lit, (idx >= 2).view(np.uint8), canvas[y0:y1, x0:x1])
+        return canvas
+
+    @staticmethod
+    def palette(colours: list[tuple[int, int, int]]) -> np.ndarray:
+        """The LUT of :meth:`compose` for primitives' RGB colours in palette order."""
+        lut = np.zeros((1, 256, 3), np.uint8)
+        lut[0, 2:2 + len(colours)] = np.array([c[::-1] for c in colours], np.uint8)
+        return lut
+
+    def ids(self, prims: list[Primitive]) -> tuple[np.ndarray, dict[int, int]]:
+        """The marker ID buffer (H, W) int8 (-1 other body parts, -2 room or desk) and unoccluded areas.
+
+        Returns:
+            ids, and marker index -> its unoccluded projected area in ray pixels.
+        """
+        lay = self.layer(prims, count=True)
+        table = np.array([p.marker for p in prims] + [BACKGROUND], np.int8)
+        return table[lay.pid], lay.area
 
     def finish(self, canvas: Image, noise: Image | None = None) -> Image:
         """Distort a canvas into the camera image and add noise.
 
         Args:
-            canvas : (H, W, 3) uint8 from :meth:`render` (step 1).
+            canvas : (H, W, 3) uint8 from :meth:`compose` (step 1).
             noise : (h, w, 3) uint8 noise biased by 8 (value 8 = no change), or None.
 
         Returns:

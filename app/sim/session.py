@@ -13,6 +13,7 @@ gives the 3x4 matrix for body-frame points and corner-origin pixels.
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Callable, Mapping
 
@@ -21,16 +22,19 @@ import numpy as np
 from ..markers import MARKERS, REFERENCE_COLOURS, parse_colour
 from ..types import BoolArray, FloatArray, Image
 from .background import clear_colour, room
-from .body import Performer, primitives, skeleton
+from .body import Performer, arm_primitives, primitives, skeleton, torso_primitives
 from .camera import SimCamera, place_cameras
-from .render import Desk, Renderer
+from .render import Desk, Layer, Renderer
 from .script import SimError, build_script
 
 FPS = 30.0
 #: Exposure as a fraction of the frame time (motion blur length), noise pool margin.
 EXPOSURE, NOISE_MARGIN = 0.5, 24
 #: Blur: one sub-frame per this many pixels of streak, at most this many.
-BLUR_PX, BLUR_MAX = 2.5, 5
+BLUR_PX, BLUR_MAX = 4.0, 5
+#: The torso (not the arms) is drawn at its sway rounded to these steps (degrees, metres), so that
+#: one render of it serves many frames; the markers are always exact.
+SWAY_QUANTUM = np.array([0.05, 0.05, 0.05, 0.0003, 0.0003, 0.0003])
 #: A marker is visible when at least this fraction of its unoccluded projected area is.
 VISIBLE_FRACTION = 0.25
 
@@ -73,6 +77,8 @@ class Session:
         noise: sensor noise sigma in grey levels.
         blur: whether fast motion is blurred.
         desk: whether a desk top is in front of the performer.
+        threads: render the two cameras in two threads (same images, faster).
+        colours: marker name -> "#rrggbb" as the cameras see them (default the reference colours).
 
     Raises:
         SimError: for an unknown scenario or option, or too short a length.
@@ -80,7 +86,7 @@ class Session:
 
     def __init__(self, scenario: str = "slow", seconds: float | None = None, seed: int = 0, *,
                  proportion: float = 0.04, pose_jitter: float = 3.0, sway: float = 1.0, noise: float = 2.5,
-                 blur: bool = True, desk: bool = True, colours: Mapping[str, str] | None = None) -> None:
+                 blur: bool = True, desk: bool = True, threads: bool = True, colours: Mapping[str, str] | None = None) -> None:
         if not 0.0 <= proportion <= 0.12:
             raise SimError(f"proportion must be within 0..0.12, got {proportion}")
         if not 0.0 <= noise <= 20.0:
@@ -101,7 +107,8 @@ class Session:
         self.pose_frames = np.array([int(round((a + b) / 2.0 * self.fps)) for a, b in holds])
         self.motion_range = (int(round(holds[3, 1] * self.fps)), self.n_frames)
         times = np.arange(self.n_frames) / self.fps
-        self._skeleton = skeleton(self.performer, self.script.arm_states(times), self.script.sway_at(times))
+        self._sway = self.script.sway_at(times)
+        self._skeleton = skeleton(self.performer, self.script.arm_states(times), self._sway)
         self._rgb = rgb
         points = self._skeleton[:, :6] / self.unit
         image = np.stack([cam.project(self._skeleton[:, :6]) for cam in self.cameras], axis=1)
@@ -121,6 +128,12 @@ class Session:
         self._noise = [np.clip(np.round(noise_rng.normal(8.0, noise, (h + NOISE_MARGIN, w + NOISE_MARGIN, 3))), 0, 16)
                        .astype(np.uint8) if noise > 0 else None for _ in self.cameras]
         self._subframes = self._blur_plan() if blur else np.ones(self.n_frames, int)
+        prims = primitives(self.performer, self._skeleton[0], self._rgb)
+        self._n_torso = len(torso_primitives(self.performer, self._skeleton[0]))
+        self._palette = Renderer.palette([p.colour for p in prims])
+        self._torso_cache: list[tuple[tuple[int, ...], Layer] | None] = [None, None]
+        self.threads = threads
+        self._pool: ThreadPoolExecutor | None = None
         self._visible = np.zeros((self.n_frames, 2, len(MARKERS)), bool)
         self._visible_done = np.zeros(self.n_frames, bool)
 
@@ -143,8 +156,20 @@ class Session:
     def _frame_at(self, times: FloatArray) -> FloatArray:
         return skeleton(self.performer, self.script.arm_states(times), self.script.sway_at(times))
 
+    def _torso_layer(self, c: int, i: int) -> Layer:
+        steps = np.round(self._sway[i] / SWAY_QUANTUM)
+        key = tuple(int(k) for k in steps)
+        cached = self._torso_cache[c]
+        if cached is None or cached[0] != key:
+            frame = skeleton(self.performer, np.zeros((1, 2, 4)), (steps * SWAY_QUANTUM)[None])[0]
+            cached = self._torso_cache[c] = (key, self._renderers[c].layer(torso_primitives(self.performer, frame)))
+        return cached[1]
+
     def render(self, i: int) -> list[Image]:
         """The two camera images of frame ``i``: [left, right], each (h, w, 3) uint8 BGR.
+
+        Fast motion is blurred by averaging 2-5 sub-frame renders over the
+        exposure (half a frame, centred on the frame's time).
 
         Raises:
             IndexError: when ``i`` is not a frame of the session.
@@ -155,19 +180,37 @@ class Session:
             frames = self._skeleton[i:i + 1]
         else:
             frames = self._frame_at((i + EXPOSURE * np.linspace(-0.5, 0.5, n_sub)) / self.fps)
-        prims = [primitives(self.performer, f, self._rgb) for f in frames]
-        rng = np.random.default_rng([self.seed, i])
-        out = []
-        for c, renderer in enumerate(self._renderers):
-            canvases = [renderer.render(p)[0] for p in prims]
+        arms = [arm_primitives(self.performer, f, self._rgb) for f in frames]
+        offsets = np.random.default_rng([self.seed, i]).integers(0, NOISE_MARGIN + 1, (2, 2))
+
+        def one(c: int) -> Image:
+            renderer = self._renderers[c]
+            base = self._torso_layer(c, i)
+            canvases = [renderer.compose(renderer.layer(p, base, self._n_torso), self._palette) for p in arms]
             canvas = canvases[0] if n_sub == 1 else \
                 (np.sum(np.stack(canvases), axis=0, dtype=np.uint16) // n_sub).astype(np.uint8)
             noise = self._noise[c]
             if noise is not None:
-                oy, ox = rng.integers(0, NOISE_MARGIN + 1, 2)
+                oy, ox = offsets[c]
                 noise = noise[oy:oy + self.size[1], ox:ox + self.size[0]]
-            out.append(renderer.finish(canvas, noise))
-        return out
+            return renderer.finish(canvas, noise)
+
+        if self.threads:
+            if self._pool is None:
+                self._pool = ThreadPoolExecutor(max_workers=2, thread_name_prefix="armcap-sim")
+            return list(self._pool.map(one, range(len(self._renderers))))
+        return [one(c) for c in range(len(self._renderers))]
+
+    def close(self) -> None:
+        """Stop the render threads (they also stop when the session is garbage-collected)."""
+        if self._pool is not None:
+            self._pool.shutdown(wait=False)
+            self._pool = None
+
+    def __del__(self) -> None:
+        pool = getattr(self, "_pool", None)
+        if pool is not None:
+            pool.shutdown(wait=False)
 
     def frame_visibility(self, i: int) -> BoolArray:
         """Visibility (2, 6) bool of the markers in frame ``i`` (see :class:`Truth`)."""
@@ -176,7 +219,7 @@ class Session:
             prims = primitives(self.performer, self._skeleton[i], self._rgb)
             w, h = self.size
             for c, renderer in enumerate(self._id_renderers):
-                _, ids, area = renderer.render(prims, shade=False)
+                ids, area = renderer.ids(prims)
                 seen = np.bincount(ids[ids >= 0].astype(np.intp), minlength=len(MARKERS))
                 uv = self.truth.image[i, c]
                 inside = (uv[:, 0] >= 0) & (uv[:, 0] < w) & (uv[:, 1] >= 0) & (uv[:, 1] < h)
