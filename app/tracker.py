@@ -14,8 +14,10 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    high unnormalised likelihood (eq. 2 distance below ``good_distance``)
    is lost: it reports nan and confidence 0, and each frame blobs of its
    colour are searched (near its last position first, then the whole
-   image). A blob that another filter of the same colour already sits on
-   is skipped; on a free blob the filter is reseeded and measured again.
+   image, nearest first). A blob that another filter of the same colour
+   sits on, or that is nearer to another such filter's position than to
+   this filter's last position, is skipped; on a free blob the filter is
+   reseeded and measured again.
 
 Confidence is the fraction of particles of high likelihood divided by
 ``CONFIDENT_FRACTION`` (the fraction a healthy filter on a fully visible
@@ -225,17 +227,17 @@ class Tracker:
         d2 = self._sq_distance(imgs, None)
         good = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
         self.lost |= good < self.min_good
-        self._weigh(np.arange(bank.n_filters), d2)
-        if self.lost.any():
-            good = self._recover(imgs, good)
-        live = ~self.lost
+        self._weigh(self._all, d2)
         est = bank.estimate()
+        self.points[:] = np.where(self.lost[:, None], np.nan, est)
+        if self.lost.any():
+            good = self._recover(imgs, good)  # updates points of the filters it revives
+        live = ~self.lost
         bank.resample(which=live)
-        self.points[:] = np.where(live[:, None], est, np.nan)
-        self.last[live] = est[live]
         self._fix_duplicates(good)
         live = ~self.lost
         self.points[~live] = np.nan
+        self.last[live] = self.points[live]
         self.confidence[:] = np.where(live, np.minimum(1.0, good / (CONFIDENT_FRACTION * self.n_particles)), 0.0)
         c = self.n_cameras
         return TrackState(
@@ -253,24 +255,38 @@ class Tracker:
 
     # -- recovery (sec. 3.3) --------------------------------------------------
 
-    def _occupied(self, k: int, centre: FloatArray, radius: float) -> bool:
-        """Whether another live filter of ``k``'s colour and camera sits on a blob."""
+    def _claimed(self, k: int, centre: FloatArray, radius: float) -> bool:
+        """Whether a blob belongs to another filter of ``k``'s colour and camera.
+
+        It does when another live filter sits on it, or when another filter's
+        position (the current estimate if live, else its last one) is nearer
+        to it than ``k``'s last position.
+        """
         cam, m = divmod(k, N_MARKERS)
+        mine = self.last[k]
         for other in self.model.members(m):
             j = cam * N_MARKERS + other
-            if j != k and not self.lost[j] and np.hypot(*(self.last[j] - centre)) < radius + OCCUPIED_MARGIN:
+            if j == k:
+                continue
+            pos = self.last[j] if self.lost[j] else self.points[j]
+            if not np.all(np.isfinite(pos)):
+                continue
+            gap = float(np.hypot(*(pos - centre)))
+            if not self.lost[j] and gap < radius + OCCUPIED_MARGIN:
+                return True
+            if np.all(np.isfinite(mine)) and gap < float(np.hypot(*(mine - centre))):
                 return True
         return False
 
     def _free_blob(self, img: Image, k: int, roi: tuple[int, int, int, int] | None, step: int) -> tuple[FloatArray, float] | None:
-        """The best free blob of filter ``k``'s colour: nearest to its last position, else largest."""
+        """The best unclaimed blob of filter ``k``'s colour: nearest to its last position, else largest."""
         centres, areas = find_blobs(img, self.model, int(self.marker_of[k]), roi=roi, step=step)
         radii = np.sqrt(areas / np.pi)
         order = np.arange(len(areas))
-        if roi is not None and np.all(np.isfinite(self.last[k])):
-            order = np.argsort(np.hypot(*(centres - self.last[k]).T))
+        if np.all(np.isfinite(self.last[k])):
+            order = np.argsort(np.hypot(*(centres - self.last[k]).T), kind="stable")
         for i in order:
-            if not self._occupied(k, centres[i], radii[i]):
+            if not self._claimed(k, centres[i], radii[i]):
                 return centres[i], float(radii[i])
         return None
 
@@ -299,6 +315,7 @@ class Tracker:
             good[ks] = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
             self._weigh(ks, d2)
             self.lost[ks] = good[ks] < self.min_good
+            self.points[ks] = np.where(self.lost[ks, None], np.nan, bank.estimate()[ks])
         return good
 
     def _fix_duplicates(self, good: npt.NDArray[np.intp]) -> None:
