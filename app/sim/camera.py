@@ -100,7 +100,7 @@ def look_at(centre: FloatArray, target: FloatArray, roll_deg: float = 0.0) -> tu
 def place_cameras(rng: np.random.Generator, size: tuple[int, int] = SIZE) -> list[SimCamera]:
     """Two webcams as a desk user sets them up, seeded.
 
-    1.4-1.5 m in front of the performer, 0.4-0.6 m apart, 0.08-0.16 m
+    1.4-1.5 m in front of the performer, 0.4-0.5 m apart (so each stands near the line of one forward-pointing arm), 0.02-0.08 m
     above the shoulders, each aimed at the upper chest with a little random
     roll and tilt; f 415-450 px (horizontal FOV about 71-75 degrees),
     principal point within 8 px of the centre, small barrel distortion.
@@ -111,8 +111,8 @@ def place_cameras(rng: np.random.Generator, size: tuple[int, int] = SIZE) -> lis
     """
     w, h = size
     distance = rng.uniform(1.38, 1.5)
-    baseline = rng.uniform(0.4, 0.6)
-    height = rng.uniform(0.08, 0.16)
+    baseline = rng.uniform(0.38, 0.5)
+    height = rng.uniform(0.02, 0.08)
     cams = []
     for sign in (1.0, -1.0):
         f = rng.uniform(415.0, 450.0) * w / 640.0
@@ -120,7 +120,7 @@ def place_cameras(rng: np.random.Generator, size: tuple[int, int] = SIZE) -> lis
                       [0.0, f, (h - 1) / 2.0 + rng.uniform(-8, 8)],
                       [0.0, 0.0, 1.0]])
         dist = np.array([rng.uniform(-0.08, 0.0), rng.uniform(-0.02, 0.02), 0.0, 0.0, 0.0])
-        centre = np.array([sign * baseline / 2.0 + rng.uniform(-0.03, 0.03), height + rng.uniform(-0.02, 0.02),
+        centre = np.array([sign * baseline / 2.0 + rng.uniform(-0.015, 0.015), height + rng.uniform(-0.02, 0.02),
                            distance + rng.uniform(-0.04, 0.04)])
         target = np.array([rng.uniform(-0.03, 0.03), rng.uniform(0.02, 0.06), 0.0])
         R, t = look_at(centre, target, rng.uniform(-3.0, 3.0))

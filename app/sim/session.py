@@ -119,11 +119,10 @@ class Session:
             held_angle[sl], held_arms[sl] = angle, arms
         self.truth = Truth(points, image, held_angle, held_arms, self._all_visible)
         desk_rng, noise_rng = rng[3], rng[4]
-        desk_obj = Desk(clear_colour(desk_rng, (0.1, 0.45), (0.35, 0.7))) if desk else None
-        room_seeds = seeds[5].spawn(2)
-        self._renderers = [Renderer(cam, lambda w, h, s=s: room(np.random.default_rng(s), (w, h)), desk_obj)
-                           for cam, s in zip(self.cameras, room_seeds)]
-        self._id_renderers = [Renderer(cam, None, desk_obj, step=2) for cam in self.cameras]
+        self._desk = Desk(clear_colour(desk_rng, (0.1, 0.45), (0.35, 0.7))) if desk else None
+        self._room_seeds = seeds[5].spawn(2)
+        self._renderers_: list[Renderer] | None = None
+        self._id_renderers_: list[Renderer] | None = None
         w, h = self.size
         self._noise = [np.clip(np.round(noise_rng.normal(8.0, noise, (h + NOISE_MARGIN, w + NOISE_MARGIN, 3))), 0, 16)
                        .astype(np.uint8) if noise > 0 else None for _ in self.cameras]
@@ -136,6 +135,21 @@ class Session:
         self._pool: ThreadPoolExecutor | None = None
         self._visible = np.zeros((self.n_frames, 2, len(MARKERS)), bool)
         self._visible_done = np.zeros(self.n_frames, bool)
+
+    @property
+    def _renderers(self) -> list[Renderer]:
+        """The two cameras' renderers, built on first use (so truth-only sessions are cheap)."""
+        if self._renderers_ is None:
+            self._renderers_ = [Renderer(cam, lambda w, h, s=s: room(np.random.default_rng(s), (w, h)), self._desk)
+                                for cam, s in zip(self.cameras, self._room_seeds)]
+        return self._renderers_
+
+    @property
+    def _id_renderers(self) -> list[Renderer]:
+        """Half-resolution ID-only renderers for :meth:`frame_visibility`, built on first use."""
+        if self._id_renderers_ is None:
+            self._id_renderers_ = [Renderer(cam, None, self._desk, step=2) for cam in self.cameras]
+        return self._id_renderers_
 
     def _blur_plan(self) -> np.ndarray:
         """Sub-frames per frame (n,) int: more when a marker's image moves fast."""
@@ -195,11 +209,12 @@ class Session:
                 noise = noise[oy:oy + self.size[1], ox:ox + self.size[0]]
             return renderer.finish(canvas, noise)
 
+        self._renderers  # build them here, not in two threads at once
         if self.threads:
             if self._pool is None:
                 self._pool = ThreadPoolExecutor(max_workers=2, thread_name_prefix="armcap-sim")
-            return list(self._pool.map(one, range(len(self._renderers))))
-        return [one(c) for c in range(len(self._renderers))]
+            return list(self._pool.map(one, range(len(self.cameras))))
+        return [one(c) for c in range(len(self.cameras))]
 
     def close(self) -> None:
         """Stop the render threads (they also stop when the session is garbage-collected)."""
