@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from armcap.colour import ColourModel
+from armcap.colour import ColourModel, SlotDistance
 from armcap.markers import MARKERS, REFERENCE_COLOURS, parse_colour
 
 COLOURS = {name: parse_colour(REFERENCE_COLOURS[name]) for name in MARKERS}
@@ -107,3 +107,32 @@ def test_mask_marks_exactly_the_marker_disc() -> None:
     expected = np.all(img == (b, g, r), axis=2)
     assert np.array_equal(mask, expected)
     assert not model.mask(img, 0, 40.0).any()
+
+
+def test_shading_counts_half_in_v() -> None:
+    model = ColourModel(COLOURS)
+    full = ColourModel(COLOURS, value_weight=1.0)
+    lit = model.rgb[5].astype(float)  # blue glove
+    shaded = np.round(lit * 0.7).astype(np.uint8)[::-1].copy()  # 30 % darker, BGR
+    f = model.features(shaded[None])
+    d_half, d_full = model.distance(f, 5)[0], full.distance(f, 5)[0]
+    assert d_half < 60.0 < d_full  # within 2 sigma only with the V term halved
+    dv = model.reference[5, 2] - f[0, 2]
+    assert d_full**2 - d_half**2 == pytest.approx(0.75 * dv**2, rel=1e-3)
+    with pytest.raises(ValueError):
+        ColourModel(COLOURS, value_weight=-1.0)
+
+
+def test_slot_distance_equals_sq_distance() -> None:
+    rng = np.random.default_rng(9)
+    for weight in (0.5, 1.0):
+        model = ColourModel(COLOURS, value_weight=weight)
+        markers = np.tile(np.arange(6), 2)
+        slots = SlotDistance(model, markers, 50)
+        pix = rng.integers(0, 256, (1, 12 * 50, 3), dtype=np.uint8)
+        pix[0, :6] = model.rgb[:, ::-1]  # exact marker colours too
+        ref = model.sq_distance(model.features(pix[0]).reshape(12, 50, 6), markers[:, None]).ravel()
+        np.testing.assert_allclose(slots(pix), ref, rtol=1e-5, atol=1e-2)
+        some = np.array([1, 4, 11])
+        sub = pix.reshape(12, 50, 3)[some].reshape(1, -1, 3)
+        np.testing.assert_allclose(slots(sub, some), ref.reshape(12, 50)[some].ravel(), rtol=1e-5, atol=1e-2)
