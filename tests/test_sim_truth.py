@@ -110,8 +110,9 @@ def test_angle_check_holds_exact_angles() -> None:
     assert np.all(np.abs(lengths - 60) <= 2)
     sel = np.isfinite(held) & arms[:, 1]
     assert np.all(~np.isfinite(held[: s.motion_range[0]]))
-    vis = s.truth.visible
-    assert vis[sel][:, :, 3:].mean() > 0.9  # the held left arm is seen in both cameras
+    frames = np.flatnonzero(sel)[::6]
+    vis = np.array([s.frame_visibility(int(i)) for i in frames])
+    assert vis[:, :, 3:].mean() > 0.9  # the held left arm is seen in both cameras
 
 
 def test_determinism_per_seed() -> None:

@@ -35,10 +35,10 @@ SLEEVE = (66, 67, 72)
 SKIN = (214, 176, 152)
 HAIR = (52, 40, 33)
 
-#: Glove semi-axes (along the forearm, across the palm, across the hand) and the wrist's distance from
-#: the hand centre, metres.
-GLOVE = (0.058, 0.045, 0.05)
-WRIST = 0.045
+#: The glove: a capsule of this half-length along the forearm and radius round the hand centre; the
+#: forearm ends at the wrist, this far from the hand centre, inside the glove's cuff. Metres.
+GLOVE = (0.015, 0.045)
+WRIST = 0.04
 
 #: Pivot of the torso's sway (the seat), metres.
 SWAY_PIVOT = np.array([0.0, -0.45, 0.0])
@@ -214,13 +214,13 @@ def arm_primitives(performer: Performer, frame: FloatArray, colours: list[tuple[
         upper = _unit(m[el] - m[sh])
         fore = _unit(m[ha] - m[el])
         prims.append(Primitive("capsule", SLEEVE, m[sh], m[el], 0.045))
-        prims.append(Primitive("capsule", SKIN, m[el], m[ha] - WRIST * fore, 0.034))
+        prims.append(Primitive("capsule", SKIN, m[el], m[ha] - WRIST * fore, 0.03))
         hinge = np.cross(upper, fore)  # the elbow's hinge axis; any perpendicular when straight
         if np.linalg.norm(hinge) < 1e-3:
             hinge = np.cross(fore, ax[1] if abs(float(fore @ ax[1])) < 0.9 else ax[2])
         side = _unit(hinge)
         bend = np.cross(side, fore)  # across the palm, perpendicular to the forearm
-        prims.append(Primitive("ellipsoid", colours[ha], m[ha], axes=np.array([GLOVE[0] * fore, GLOVE[1] * bend, GLOVE[2] * side]),
+        prims.append(Primitive("capsule", colours[ha], m[ha] - GLOVE[0] * fore, m[ha] + GLOVE[0] * fore, GLOVE[1],
                                marker=ha))
         elbow_axis = _unit(upper + fore)
         prims.append(Primitive("cylinder", colours[el], m[el] - 0.028 * elbow_axis, m[el] + 0.028 * elbow_axis, 0.051,
