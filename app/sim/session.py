@@ -31,7 +31,7 @@ FPS = 30.0
 #: Exposure as a fraction of the frame time (motion blur length), noise pool margin.
 EXPOSURE, NOISE_MARGIN = 0.5, 24
 #: Blur: one sub-frame per this many pixels of streak, at most this many.
-BLUR_PX, BLUR_MAX = 4.0, 5
+BLUR_PX, BLUR_MAX = 5.0, 5
 #: The torso (not the arms) is drawn at its sway rounded to these steps (degrees, metres), so that
 #: one render of it serves many frames; the markers are always exact.
 SWAY_QUANTUM = np.array([0.05, 0.05, 0.05, 0.0003, 0.0003, 0.0003])
