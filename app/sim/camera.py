@@ -111,7 +111,7 @@ def place_cameras(rng: np.random.Generator, size: tuple[int, int] = SIZE) -> lis
     """
     w, h = size
     distance = rng.uniform(1.38, 1.5)
-    baseline = rng.uniform(0.38, 0.5)
+    baseline = rng.uniform(0.4, 0.5)
     height = rng.uniform(0.02, 0.08)
     cams = []
     for sign in (1.0, -1.0):
