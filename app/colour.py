@@ -14,13 +14,15 @@ the marker, so sigma = 30 keeps the paper's meaning:
   at least as saturated as the marker, 0 for grey; 0 throughout for a grey
   marker, S0 = 0). Hue is noise for grey or dark-grey pixels; the S term
   still keeps those far from a saturated marker;
-- the V term is weighted by ``value_weight`` (default 0.5): shading (a
-  marker's side turned from the light) scales V directly, and at full
-  weight the darker half of a lit sphere or band falls outside 2 sigma,
-  which pulls the estimate toward the lit side. Y, Cr and Cb still count
-  brightness in full, which keeps background clutter out (measured on the
-  simulator: glove pixels within 2 sigma 76 % -> 93 %, clutter of the
-  band colours a few tens of pixels per image).
+- the V and Y terms are weighted by ``value_weight`` and ``luma_weight``
+  (default 0.5 each): shading (a marker's side turned from the light)
+  scales V and Y directly, and at full weight the darker half of a lit
+  sphere or band falls outside 2 sigma, which pulls the estimate toward
+  the lit side (a band seen end-on then reads 15 px off its centre). Cr
+  and Cb still carry brightness in part, which keeps background clutter
+  out. Measured on the simulator's slow scenario (3 seeds): markers within
+  15 px of the truth 88-100 % at full weight, >= 99.2 % at 0.5/0.5; at
+  0.3/0.5 a pink picture in the background captured a shoulder filter.
 
 Pixels are converted with ``cv2.cvtColor`` laid out as a ``(1, n, 3)``
 image: OpenCV converts one long row about 20 times faster than ``n`` rows
@@ -46,6 +48,8 @@ from .types import FloatArray, Image
 HUE_PERIOD = 180.0
 #: Default weight of the V term of eq. 2 (see the module docstring).
 VALUE_WEIGHT = 0.5
+#: Default weight of the Y term of eq. 2.
+LUMA_WEIGHT = 0.5
 
 F32 = npt.NDArray[np.float32]
 
@@ -57,6 +61,7 @@ class ColourModel:
         colours: marker name -> sRGB ``(r, g, b)`` (0..255) or ``"#rrggbb"``,
             for all six names of :data:`armcap.markers.MARKERS`.
         value_weight: the weight of the V term of eq. 2 (module docstring).
+        luma_weight: the weight of the Y term of eq. 2 (module docstring).
 
     Raises:
         ValueError: when a marker is missing or a colour is not 3 values.
@@ -70,10 +75,15 @@ class ColourModel:
             colour.
     """
 
-    def __init__(self, colours: Mapping[str, Sequence[int] | str], value_weight: float = VALUE_WEIGHT) -> None:
-        if not value_weight >= 0:
-            raise ValueError(f"value_weight must be >= 0, got {value_weight}")
-        self.value_weight = float(value_weight)
+    def __init__(
+        self,
+        colours: Mapping[str, Sequence[int] | str],
+        value_weight: float = VALUE_WEIGHT,
+        luma_weight: float = LUMA_WEIGHT,
+    ) -> None:
+        if not (value_weight >= 0 and luma_weight >= 0):
+            raise ValueError(f"value and luma weights must be >= 0, got {value_weight}, {luma_weight}")
+        self.value_weight, self.luma_weight = float(value_weight), float(luma_weight)
         missing = [name for name in MARKERS if name not in colours]
         if missing:
             raise ValueError("colours lack " + ", ".join(missing))
@@ -153,6 +163,7 @@ class ColourModel:
         dh *= np.minimum(f[..., 1:2], s0) / np.maximum(s0, 1.0)
         diff[..., :1] = dh
         diff[..., 2:3] *= np.float32(self.value_weight)
+        diff[..., 3:4] *= np.float32(self.luma_weight)
         np.square(diff, out=diff)
         return diff.sum(axis=-1)
 
@@ -248,7 +259,7 @@ class SlotDistance:
         inv = 1.0 / np.maximum(ref[:, 1].astype(np.float32), 1.0)
         self._inv_s0 = np.ascontiguousarray(np.broadcast_to(inv[:, None], (mk.size, n)), dtype=np.float32)
         self._sum_sv = np.array([[0.0, 1.0, model.value_weight**2]], np.float32)
-        self._sum_all = np.array([[1.0, 1.0, 1.0]], np.float32)
+        self._sum_all = np.array([[model.luma_weight**2, 1.0, 1.0]], np.float32)
 
     def __call__(self, pixels: npt.NDArray[np.uint8], slots: npt.NDArray[np.intp] | None = None) -> F32:
         """Return the squared eq. 2 distances.
@@ -273,7 +284,7 @@ class SlotDistance:
         a = cv2.absdiff(hsv, rh)
         b = cv2.absdiff(ycc, ry)
         d2 = cv2.transform(cv2.multiply(a, a, dtype=cv2.CV_32F), self._sum_sv)  # dS^2 + (w dV)^2
-        d2 += cv2.transform(cv2.multiply(b, b, dtype=cv2.CV_32F), self._sum_all)  # dY^2 + dCr^2 + dCb^2
+        d2 += cv2.transform(cv2.multiply(b, b, dtype=cv2.CV_32F), self._sum_all)  # (w dY)^2 + dCr^2 + dCb^2
         dh = cv2.extractChannel(a, 0)
         np.minimum(dh, 180 - dh, out=dh)  # circular hue difference (dh <= 179)
         gdh = cv2.multiply(dh, cv2.extractChannel(cv2.min(hsv, rh), 1), dtype=cv2.CV_32F)  # dh min(S, S0)

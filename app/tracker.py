@@ -36,7 +36,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from .colour import VALUE_WEIGHT, ColourModel, SlotDistance
+from .colour import LUMA_WEIGHT, VALUE_WEIGHT, ColourModel, SlotDistance
 from .detect import TrackingError, detect_tpose, find_blobs
 from .markers import MARKERS
 from .particle import ParticleBank
@@ -87,6 +87,7 @@ class Tracker:
             high likelihood (default 2 sigma).
         min_good: a filter with fewer good particles is lost (default 2 %).
         value_weight: weight of the V term of eq. 2 (see :mod:`armcap.colour`).
+        luma_weight: weight of the Y term of eq. 2.
 
     Raises:
         ValueError: on bad sizes or colours.
@@ -104,10 +105,11 @@ class Tracker:
         good_distance: float | None = None,
         min_good: int | None = None,
         value_weight: float = VALUE_WEIGHT,
+        luma_weight: float = LUMA_WEIGHT,
     ) -> None:
         if n_cameras < 1 or particles < 1 or not sigma > 0:
             raise ValueError(f"need n_cameras, particles >= 1 and sigma > 0, got {n_cameras}, {particles}, {sigma}")
-        self.model = ColourModel(colours, value_weight=value_weight)
+        self.model = ColourModel(colours, value_weight=value_weight, luma_weight=luma_weight)
         self.n_cameras, self.n_particles, self.sigma = int(n_cameras), int(particles), float(sigma)
         self.pos_noise, self.vel_noise = float(pos_noise), float(vel_noise)
         self.good_distance = 2.0 * self.sigma if good_distance is None else float(good_distance)

@@ -109,24 +109,26 @@ def test_mask_marks_exactly_the_marker_disc() -> None:
     assert not model.mask(img, 0, 40.0).any()
 
 
-def test_shading_counts_half_in_v() -> None:
+def test_shading_counts_half_in_v_and_y() -> None:
     model = ColourModel(COLOURS)
-    full = ColourModel(COLOURS, value_weight=1.0)
+    full = ColourModel(COLOURS, value_weight=1.0, luma_weight=1.0)
     lit = model.rgb[5].astype(float)  # blue glove
     shaded = np.round(lit * 0.7).astype(np.uint8)[::-1].copy()  # 30 % darker, BGR
     f = model.features(shaded[None])
     d_half, d_full = model.distance(f, 5)[0], full.distance(f, 5)[0]
     assert d_half < 60.0 < d_full  # within 2 sigma only with the V term halved
-    dv = model.reference[5, 2] - f[0, 2]
-    assert d_full**2 - d_half**2 == pytest.approx(0.75 * dv**2, rel=1e-3)
+    dv, dy = model.reference[5, 2:4] - f[0, 2:4]
+    assert d_full**2 - d_half**2 == pytest.approx(0.75 * (dv**2 + dy**2), rel=1e-3)
     with pytest.raises(ValueError):
         ColourModel(COLOURS, value_weight=-1.0)
+    with pytest.raises(ValueError):
+        ColourModel(COLOURS, luma_weight=-1.0)
 
 
 def test_slot_distance_equals_sq_distance() -> None:
     rng = np.random.default_rng(9)
     for weight in (0.5, 1.0):
-        model = ColourModel(COLOURS, value_weight=weight)
+        model = ColourModel(COLOURS, value_weight=weight, luma_weight=1.5 - weight)
         markers = np.tile(np.arange(6), 2)
         slots = SlotDistance(model, markers, 50)
         pix = rng.integers(0, 256, (1, 12 * 50, 3), dtype=np.uint8)
