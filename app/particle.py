@@ -13,7 +13,7 @@ top-left pixel's corner). One frame is:
 Speed: the noise of eq. 1 is read from a pool of standard normal numbers
 drawn once, at a random offset each frame (drawing 4 K N fresh normals
 costs about as much as the rest of a frame); resampling is one
-``np.repeat`` of copy counts over all filters at once.
+``np.bincount`` and one ``np.cumsum`` of copy counts over all filters.
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ class ParticleBank:
         self._hi = (self.sizes.astype(np.float32) * np.float32(1 - 1e-6)).T[:, :, None]  # (2, K, 1)
         scale = np.array([pos_noise, pos_noise, vel_noise, vel_noise], np.float32)[:, None]
         self._pool: F32 = self.rng.standard_normal((4, POOL_FRAMES * k * n), dtype=np.float32) * scale
-        self._flat_index = np.arange(k * n)
+        self._row_start = (np.arange(k) * n)[:, None]
         self._grid_counts = np.arange(1, n + 1)  # one copy of each particle
 
     @property
@@ -203,8 +203,10 @@ class ParticleBank:
         if which is not None:
             keep = ~np.asarray(which, dtype=bool)
             upto[keep] = self._grid_counts
-        copies = np.diff(upto, axis=1, prepend=0)
-        idx = np.repeat(self._flat_index, copies.ravel())
-        np.take(self._soa.reshape(4, k * n), idx.ravel(), axis=1, out=self._spare)
+        # Needle j (over all filters) takes the particle whose copies end after
+        # it: the number of copy ends <= j, one bincount and one cumsum.
+        upto += self._row_start
+        idx = np.cumsum(np.bincount(upto.ravel(), minlength=k * n + 1)[: k * n])
+        np.take(self._soa.reshape(4, k * n), idx, axis=1, out=self._spare)
         np.copyto(self._soa.reshape(4, k * n), self._spare)  # in place: views stay valid
         self.weights.fill(1.0 / n)
