@@ -54,6 +54,39 @@ LUMA_WEIGHT = 0.5
 F32 = npt.NDArray[np.float32]
 
 
+def _sq_distance_8u(
+    hsv: npt.NDArray[np.uint8],
+    ycc: npt.NDArray[np.uint8],
+    ref_hsv: npt.NDArray[np.uint8] | tuple[float, ...],
+    ref_ycc: npt.NDArray[np.uint8] | tuple[float, ...],
+    inv_s0: F32 | float,
+    weights: tuple[npt.NDArray[np.float32], npt.NDArray[np.float32]],
+) -> F32:
+    """Squared eq. 2 (module docstring) with OpenCV on 8-bit HSV and YCrCb images.
+
+    Args:
+        hsv, ycc: ``(h, w, 3) uint8`` converted pixels.
+        ref_hsv, ref_ycc: the references, an image of the same shape or a
+            scalar tuple ``(c0, c1, c2, 0)``.
+        inv_s0: ``1 / max(S0, 1)``, ``(h, w) float32`` or a float.
+        weights: ``(1, 3)`` channel weights of the squared (H, S, V) and
+            (Y, Cr, Cb) differences (the H entry is 0: hue is added apart).
+
+    Returns:
+        ``(h, w) float32``.
+    """
+    a = cv2.absdiff(hsv, ref_hsv)
+    b = cv2.absdiff(ycc, ref_ycc)
+    d2 = cv2.transform(cv2.multiply(a, a, dtype=cv2.CV_32F), weights[0])  # dS^2 + (w dV)^2
+    d2 += cv2.transform(cv2.multiply(b, b, dtype=cv2.CV_32F), weights[1])  # (w dY)^2 + dCr^2 + dCb^2
+    dh = cv2.extractChannel(a, 0)
+    np.minimum(dh, 180 - dh, out=dh)  # circular hue difference (dh <= 179)
+    gdh = cv2.multiply(dh, cv2.extractChannel(cv2.min(hsv, ref_hsv), 1), dtype=cv2.CV_32F)  # dh min(S, S0)
+    gdh *= inv_s0  # g dh, g = min(S, S0) / S0
+    d2 += gdh * gdh
+    return d2
+
+
 class ColourModel:
     """Reference features of the six markers and the distance to them.
 
@@ -104,6 +137,11 @@ class ColourModel:
         self.group: npt.NDArray[np.intp] = rank[inverse.reshape(-1)]
         self.group_reference: FloatArray = self.reference[np.sort(first)]
         self._ref32 = self.reference.astype(np.float32)
+        #: (1, 3) weights of squared (H, S, V) and (Y, Cr, Cb) differences, for OpenCV.
+        self.channel_weights = (
+            np.array([[0.0, 1.0, self.value_weight**2]], np.float32),
+            np.array([[self.luma_weight**2, 1.0, 1.0]], np.float32),
+        )
 
     def members(self, marker: int) -> list[int]:
         """Return the markers that share ``marker``'s colour, itself included."""
@@ -206,6 +244,32 @@ class ColourModel:
         d = np.asarray(distance, dtype=np.float64)
         return np.exp(-0.5 * (d / sigma) ** 2) / (math.sqrt(2.0 * math.pi) * sigma)
 
+    def sq_distance_image(self, image: Image, marker: int) -> F32:
+        """Return the squared eq. 2 distance of every pixel of a BGR image.
+
+        Same values as :meth:`sq_distance` of :meth:`features_image`, by the
+        faster 8-bit OpenCV path.
+
+        Args:
+            image: ``(h, w, 3) uint8`` BGR.
+            marker: the marker index.
+
+        Returns:
+            ``(h, w) float32``.
+        """
+        img = np.ascontiguousarray(image)
+        if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
+            raise ValueError(f"image must be (h, w, 3) uint8, got {img.shape} {img.dtype}")
+        ref = np.rint(self.reference[marker])
+        return _sq_distance_8u(
+            cv2.cvtColor(img, cv2.COLOR_BGR2HSV),
+            cv2.cvtColor(img, cv2.COLOR_BGR2YCrCb),
+            (float(ref[0]), float(ref[1]), float(ref[2]), 0.0),
+            (float(ref[3]), float(ref[4]), float(ref[5]), 0.0),
+            float(1.0 / max(ref[1], 1.0)),
+            self.channel_weights,
+        )
+
     def distance_image(self, image: Image | F32, marker: int) -> F32:
         """Return the eq. 2 distance of every pixel of an image to a marker.
 
@@ -218,8 +282,9 @@ class ColourModel:
         Returns:
             ``(h, w) float32``.
         """
-        feats = image if image.shape[-1] == 6 else self.features_image(image)  # type: ignore[arg-type]
-        return self.distance(feats, marker)
+        if image.shape[-1] == 6:
+            return self.distance(image, marker)  # type: ignore[arg-type]
+        return np.sqrt(self.sq_distance_image(image, marker))  # type: ignore[arg-type]
 
     def mask(self, image: Image | F32, marker: int, threshold: float) -> npt.NDArray[np.bool_]:
         """Return the candidate pixels of a marker: distance below a threshold.
@@ -232,9 +297,11 @@ class ColourModel:
         Returns:
             ``(h, w) bool``.
         """
-        return self.sq_distance(
-            image if image.shape[-1] == 6 else self.features_image(image), marker  # type: ignore[arg-type]
-        ) < np.float32(threshold) ** 2
+        if image.shape[-1] == 6:
+            d2 = self.sq_distance(image, marker)  # type: ignore[arg-type]
+        else:
+            d2 = self.sq_distance_image(image, marker)  # type: ignore[arg-type]
+        return d2 < np.float32(threshold) ** 2
 
 
 class SlotDistance:
@@ -258,8 +325,7 @@ class SlotDistance:
         self._ycc = np.ascontiguousarray(np.broadcast_to(ref[:, None, 3:], (mk.size, n, 3)))
         inv = 1.0 / np.maximum(ref[:, 1].astype(np.float32), 1.0)
         self._inv_s0 = np.ascontiguousarray(np.broadcast_to(inv[:, None], (mk.size, n)), dtype=np.float32)
-        self._sum_sv = np.array([[0.0, 1.0, model.value_weight**2]], np.float32)
-        self._sum_all = np.array([[model.luma_weight**2, 1.0, 1.0]], np.float32)
+        self._weights = model.channel_weights
 
     def __call__(self, pixels: npt.NDArray[np.uint8], slots: npt.NDArray[np.intp] | None = None) -> F32:
         """Return the squared eq. 2 distances.
@@ -281,13 +347,5 @@ class SlotDistance:
         rh, ry, inv = rh.reshape(1, m, 3), ry.reshape(1, m, 3), inv.reshape(1, m)
         hsv = cv2.cvtColor(pixels, cv2.COLOR_BGR2HSV)
         ycc = cv2.cvtColor(pixels, cv2.COLOR_BGR2YCrCb)
-        a = cv2.absdiff(hsv, rh)
-        b = cv2.absdiff(ycc, ry)
-        d2 = cv2.transform(cv2.multiply(a, a, dtype=cv2.CV_32F), self._sum_sv)  # dS^2 + (w dV)^2
-        d2 += cv2.transform(cv2.multiply(b, b, dtype=cv2.CV_32F), self._sum_all)  # (w dY)^2 + dCr^2 + dCb^2
-        dh = cv2.extractChannel(a, 0)
-        np.minimum(dh, 180 - dh, out=dh)  # circular hue difference (dh <= 179)
-        gdh = cv2.multiply(dh, cv2.extractChannel(cv2.min(hsv, rh), 1), dtype=cv2.CV_32F)  # dh min(S, S0)
-        gdh *= inv  # g dh, g = min(S, S0) / S0
-        d2 += gdh * gdh
+        d2 = _sq_distance_8u(hsv, ycc, rh, ry, inv, self._weights)
         return d2.reshape(m)

@@ -159,11 +159,10 @@ def detect_tpose(
         TrackingError: when ``require`` and a marker is not found, naming it.
         ValueError: when the image is not ``(h, w, 3) uint8``.
     """
-    feats = model.features_image(image)
     by_group: dict[int, list[Region]] = {}
     for g in np.unique(model.group):
         marker = int(np.flatnonzero(model.group == g)[0])
-        regions = scan_regions(model.mask(feats, marker, threshold), min_area)
+        regions = scan_regions(model.mask(image, marker, threshold), min_area)
         biggest = sorted(regions, key=lambda r: -r.area)[:MAX_CANDIDATES]
         by_group[int(g)] = sorted(biggest, key=lambda r: float(r.centre[0]))
     candidates = [by_group[int(model.group[m])] for m in range(len(MARKERS))]

@@ -138,3 +138,14 @@ def test_slot_distance_equals_sq_distance() -> None:
         some = np.array([1, 4, 11])
         sub = pix.reshape(12, 50, 3)[some].reshape(1, -1, 3)
         np.testing.assert_allclose(slots(sub, some), ref.reshape(12, 50)[some].ravel(), rtol=1e-5, atol=1e-2)
+
+
+def test_distance_image_fast_path_equals_features_path() -> None:
+    rng = np.random.default_rng(10)
+    img = rng.integers(0, 256, (30, 40, 3), dtype=np.uint8)
+    model = ColourModel(COLOURS)
+    feats = model.features_image(img)
+    for m in range(6):
+        np.testing.assert_allclose(model.sq_distance_image(img, m), model.sq_distance(feats, m), rtol=1e-5, atol=1e-2)
+        np.testing.assert_allclose(model.distance_image(img, m), model.distance_image(feats, m), rtol=1e-4, atol=1e-3)
+        assert np.array_equal(model.mask(img, m, 80.0), model.mask(feats, m, 80.0))
