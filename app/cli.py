@@ -120,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the ``armcap`` command; returns the exit status."""
+    # FFmpeg and OpenCV print their own complaints about a bad file on stderr;
+    # armcap reports the problem itself, in one line.
+    os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
+    os.environ.setdefault("OPENCV_LOG_LEVEL", "OFF")
     try:
         args = build_parser().parse_args(argv)
         if args.command is None:

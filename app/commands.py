@@ -35,10 +35,9 @@ def run_calibrate(args: argparse.Namespace) -> int:
         if args.motion:
             _check_frames(probe, [args.motion[0], args.motion[1] - 1], "motion frame")
     with VideoPair(specs, start=args.pose_frames[0]) as pair:
-        progress = Progress("calibrate", args.pose_frames[-1] - args.pose_frames[0] + 1)
-        calib = calibrate_session(pair, colours, args.pose_frames, particles=args.particles,
-                                  sigma=args.sigma, seed=args.seed, progress=progress)
-        progress.finish()
+        with Progress("calibrate", args.pose_frames[-1] - args.pose_frames[0] + 1) as progress:
+            calib = calibrate_session(pair, colours, args.pose_frames, particles=args.particles,
+                                      sigma=args.sigma, seed=args.seed, progress=progress)
     save_calibration(out, calib)
     for name, cam in zip(("left", "right"), calib.cameras):
         print(f"{name} camera: {cam.n_points} calibration points, reprojection RMS {cam.rms_px:.2f} px")
@@ -59,11 +58,9 @@ def run_process(args: argparse.Namespace) -> int:
         with VideoPair([parse_spec(args.left), parse_spec(args.right)]) as pair:
             pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
             pipeline.check_size(pair.size)
-            progress = Progress("process", pair.n_frames)
-            with MotionWriter(out) as writer:
+            with Progress("process", pair.n_frames) as progress, MotionWriter(out) as writer:
                 stats = run_source(pair, pipeline, writer=writer, sender=sender,
                                    realtime=args.realtime, progress=progress)
-            progress.finish()
     finally:
         if sender is not None:
             sender.close()
@@ -78,9 +75,8 @@ def run_simulate(args: argparse.Namespace) -> int:
     from .sim import write_session
     if os.path.exists(args.out) and not os.path.isdir(args.out):
         raise UsageError(f"cannot write into {args.out!r}: it is a file")
-    progress = Progress("simulate", None)
-    out = write_session(args.out, scenario=args.scenario, seconds=args.seconds, seed=args.seed, progress=progress)
-    progress.finish()
+    with Progress("simulate", None) as progress:
+        out = write_session(args.out, scenario=args.scenario, seconds=args.seconds, seed=args.seed, progress=progress)
     print(f"wrote {out}")
     return 0
 

@@ -8,7 +8,12 @@ from typing import TextIO
 
 
 class Progress:
-    """Reports ``done/total`` with a rate; rewrites one line on a terminal.
+    """Reports ``done/total`` with a rate, rewriting one line on a terminal.
+
+    Where the stream is not a terminal (a log, a pipe, a test) it stays quiet,
+    so that stderr holds nothing but what went wrong. Used as a context
+    manager it ends its line on success and erases it on an error, so an
+    error message stands alone.
 
     Args:
         label: what is being done (``"process"``).
@@ -23,7 +28,7 @@ class Progress:
         self.label, self.total, self.unit = label, total, unit
         self.stream = stream if stream is not None else sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.interval = interval if self.tty else max(interval, 5.0)
+        self.interval = interval
         self.start = time.perf_counter()
         self._last = self.start
         self.done = 0
@@ -40,20 +45,32 @@ class Progress:
         if total is not None:
             self.total = total
         now = time.perf_counter()
-        if now - self._last >= self.interval:
+        if self.tty and now - self._last >= self.interval:
             self._last = now
             self._emit()
 
     def _emit(self) -> None:
-        if self.tty:
-            self.stream.write("\r" + self.line() + "\x1b[K")
-        else:
-            self.stream.write(self.line() + "\n")
+        self.stream.write("\r" + self.line() + "\x1b[K")
         self.stream.flush()
 
     def finish(self) -> None:
-        """Write the final report and end the line."""
-        self._emit()
+        """Write the final report and end the line (on a terminal)."""
         if self.tty:
+            self._emit()
             self.stream.write("\n")
             self.stream.flush()
+
+    def abort(self) -> None:
+        """Erase the progress line (on a terminal)."""
+        if self.tty:
+            self.stream.write("\r\x1b[K")
+            self.stream.flush()
+
+    def __enter__(self) -> "Progress":
+        return self
+
+    def __exit__(self, exc_type: object, *rest: object) -> None:
+        if exc_type is None:
+            self.finish()
+        else:
+            self.abort()
