@@ -16,8 +16,9 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    colour are searched (near its last position first, then the whole
    image, nearest first). A blob that another filter of the same colour
    sits on, or that is nearer to another such filter's position than to
-   this filter's last position, is skipped; on a free blob the filter is
-   reseeded and measured again.
+   this filter's last position, or that was background clutter of that
+   colour in the T-pose images (same place and size), is skipped; on a
+   free blob the filter is reseeded and measured again.
 
 Confidence is the fraction of particles of high likelihood divided by
 ``CONFIDENT_FRACTION`` (the fraction a healthy filter on a fully visible
@@ -46,7 +47,7 @@ __all__ = ["Tracker", "TrackState", "TrackingError"]
 
 N_MARKERS = len(MARKERS)
 #: A healthy filter on a visible marker keeps about this fraction of good particles.
-CONFIDENT_FRACTION = 0.5
+CONFIDENT_FRACTION = 0.3
 #: Radius of the disc particles are seeded in at start, px.
 SEED_RADIUS = 8.0
 #: Half-width of the first recovery search box round the last position, px.
@@ -55,6 +56,10 @@ NEAR_SEARCH = 60
 WIDE_STEP = 2
 #: A blob is taken by another filter whose estimate is this close (plus the blob radius), px.
 OCCUPIED_MARGIN = 6.0
+#: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
+RECOVER_DISTANCE = 40.0
+#: A blob is T-pose background clutter when within this distance of it, px.
+CLUTTER_TOLERANCE = 4.0
 
 
 @dataclass
@@ -86,6 +91,11 @@ class Tracker:
         good_distance: eq. 2 distance below which a particle counts as
             high likelihood (default 2 sigma).
         min_good: a filter with fewer good particles is lost (default 2 %).
+        recover_distance: eq. 2 distance of the blob pixels recovery looks
+            for; stricter than ``good_distance`` so that a blob must hold
+            pixels that match well (a marker's lit side) and faint clutter
+            of a similar colour (a magenta book for a pink marker) is
+            skipped.
         value_weight: weight of the V term of eq. 2 (see :mod:`armcap.colour`).
         luma_weight: weight of the Y term of eq. 2.
 
@@ -100,10 +110,11 @@ class Tracker:
         particles: int = 1500,
         sigma: float = 30.0,
         seed: int = 0,
-        pos_noise: float = 10.0,
-        vel_noise: float = 3.0,
+        pos_noise: float = 15.0,
+        vel_noise: float = 4.0,
         good_distance: float | None = None,
         min_good: int | None = None,
+        recover_distance: float = RECOVER_DISTANCE,
         value_weight: float = VALUE_WEIGHT,
         luma_weight: float = LUMA_WEIGHT,
     ) -> None:
@@ -113,6 +124,7 @@ class Tracker:
         self.n_cameras, self.n_particles, self.sigma = int(n_cameras), int(particles), float(sigma)
         self.pos_noise, self.vel_noise = float(pos_noise), float(vel_noise)
         self.good_distance = 2.0 * self.sigma if good_distance is None else float(good_distance)
+        self.recover_distance = float(recover_distance)
         self.min_good = max(1, round(0.02 * particles)) if min_good is None else int(min_good)
         self.rng = np.random.default_rng(seed)
         k = self.n_cameras * N_MARKERS
@@ -169,7 +181,34 @@ class Tracker:
         self.confidence[:] = 1.0
         m = k * self.n_particles
         self._pix = np.empty((1, m, 3), np.uint8)
-        self._flat = [img.reshape(-1, 3) for img in imgs]
+        self._clutter = self._find_clutter(imgs, found)
+
+    def _find_clutter(self, imgs: list[Image], found: FloatArray) -> dict[tuple[int, int], tuple[FloatArray, FloatArray]]:
+        """Blobs of a marker colour in the T-pose images that are no marker.
+
+        The cameras stand still, so these are background (a pink picture, a
+        green book): recovery does not reseed onto a blob of the same place
+        and size. Returns ``(camera, colour group) -> (centres (k, 2), areas (k,))``.
+        """
+        clutter = {}
+        for c, img in enumerate(imgs):
+            for g in np.unique(self.model.group):
+                members = np.flatnonzero(self.model.group == g)
+                centres, areas = find_blobs(img, self.model, int(members[0]), threshold=self.recover_distance)
+                mine = found[c * N_MARKERS + members]  # (m, 2)
+                gap = np.hypot(*(centres[:, None, :] - mine[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+                other = gap > np.sqrt(areas / np.pi) + CLUTTER_TOLERANCE
+                clutter[(c, int(g))] = (centres[other], areas[other])
+        return clutter
+
+    def _is_clutter(self, k: int, centre: FloatArray, area: float) -> bool:
+        """Whether a blob matches a background blob of the T-pose (same place and size)."""
+        spots, areas = self._clutter.get((k // N_MARKERS, int(self.model.group[k % N_MARKERS])), (np.zeros((0, 2)), np.zeros(0)))
+        if not len(areas):
+            return False
+        near = np.hypot(*(spots - centre).T) < CLUTTER_TOLERANCE
+        ratio = area / areas
+        return bool(np.any(near & (ratio > 0.6) & (ratio < 1.6)))
 
     @property
     def particles(self) -> FloatArray:
@@ -284,13 +323,13 @@ class Tracker:
 
     def _free_blob(self, img: Image, k: int, roi: tuple[int, int, int, int] | None, step: int) -> tuple[FloatArray, float] | None:
         """The best unclaimed blob of filter ``k``'s colour: nearest to its last position, else largest."""
-        centres, areas = find_blobs(img, self.model, int(self.marker_of[k]), roi=roi, step=step)
+        centres, areas = find_blobs(img, self.model, int(self.marker_of[k]), roi=roi, step=step, threshold=self.recover_distance)
         radii = np.sqrt(areas / np.pi)
         order = np.arange(len(areas))
         if np.all(np.isfinite(self.last[k])):
             order = np.argsort(np.hypot(*(centres - self.last[k]).T), kind="stable")
         for i in order:
-            if not self._claimed(k, centres[i], radii[i]):
+            if not self._claimed(k, centres[i], radii[i]) and not self._is_clutter(k, centres[i], areas[i]):
                 return centres[i], float(radii[i])
         return None
 
