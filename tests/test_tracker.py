@@ -136,3 +136,22 @@ def test_start_errors() -> None:
         tracker.start([scene.render(0, 0), scene.render(0, 1, hide=(4,))])
     with pytest.raises(ValueError):
         tracker.start([scene.render(0, 0)])
+
+
+def test_lost_filter_is_not_reseeded_onto_tpose_clutter() -> None:
+    # A small static pink patch in the background, there from the T-pose on:
+    # the hidden right_shoulder must not be "recovered" onto it.
+    scene = Scene(6)
+    r_, g, b = COLOURS["right_shoulder"]
+    for bg in scene.bg:
+        cv2.circle(bg, (300, 120), 8, (b, g, r_), -1)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=6)
+    tracker.start(scene.frame(0))
+    for i in range(30):
+        state = tracker.update(scene.frame(i, hide=(2,) if i >= 3 else ()))
+        if i >= 3:
+            assert np.all(np.isnan(state.points[:, 2])), (i, state.points[:, 2])
+    # Shown again, it is found again.
+    for i in range(30, 34):
+        state = tracker.update(scene.frame(i))
+    assert np.all(errors(state.points, 33)[:, 2] < 6.0)
