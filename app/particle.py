@@ -207,6 +207,6 @@ class ParticleBank:
         # it: the number of copy ends <= j, one bincount and one cumsum.
         upto += self._row_start
         idx = np.cumsum(np.bincount(upto.ravel(), minlength=k * n + 1)[: k * n])
-        np.take(self._soa.reshape(4, k * n), idx, axis=1, out=self._spare)
+        np.take(self._soa.reshape(4, k * n), idx, axis=1, out=self._spare, mode="clip")  # in range; clip skips the check
         np.copyto(self._soa.reshape(4, k * n), self._spare)  # in place: views stay valid
         self.weights.fill(1.0 / n)
