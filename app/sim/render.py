@@ -259,8 +259,10 @@ class Renderer:
             ids, and marker index -> its unoccluded projected area in ray pixels.
         """
         lay = self.layer(prims, count=True)
-        table = np.array([p.marker for p in prims] + [BACKGROUND], np.int8)
-        return table[lay.pid], lay.area
+        table = np.array([p.marker for p in prims], np.int8)
+        # pid is BACKGROUND (negative) where no primitive was hit: keep it, never index with it.
+        ids = np.where(lay.pid >= 0, table[np.maximum(lay.pid, 0)], np.int8(BACKGROUND))
+        return ids.astype(np.int8), lay.area
 
     def finish(self, canvas: Image, noise: Image | None = None) -> Image:
         """Distort a canvas into the camera image and add noise.
