@@ -64,6 +64,8 @@ class CameraCalibration:
         size: (w, h) of the camera's images in pixels.
         rms_px: RMS reprojection error of the calibration points, pixels.
         n_points: how many distinct calibration points the DLT used.
+        rejected: how many seen points were left out as outliers (a marker
+            tracked onto the wrong spot at a pose).
 
     Raises:
         ValueError: (on construction) for a wrong-length or non-finite
@@ -74,6 +76,7 @@ class CameraCalibration:
     size: tuple[int, int]
     rms_px: float
     n_points: int
+    rejected: int = 0
 
     def __post_init__(self) -> None:
         self.dlt = np.array(self.dlt, dtype=np.float64)
@@ -88,6 +91,9 @@ class CameraCalibration:
         if int(self.n_points) != self.n_points or self.n_points < 0:
             raise ValueError(f"n_points must be a non-negative integer, got {self.n_points!r}")
         self.n_points = int(self.n_points)
+        if int(self.rejected) != self.rejected or self.rejected < 0:
+            raise ValueError(f"rejected must be a non-negative integer, got {self.rejected!r}")
+        self.rejected = int(self.rejected)
 
 
 @dataclass(eq=False)
@@ -142,6 +148,7 @@ def calibration_to_dict(calib: Calibration) -> dict[str, Any]:
                 "dlt": [float(v) for v in cam.dlt],
                 "rms_px": cam.rms_px,
                 "n_points": cam.n_points,
+                "rejected_points": cam.rejected,
             }
             for i, cam in enumerate(calib.cameras)
         ],
@@ -198,11 +205,15 @@ def _camera_v1(obj: object, where: str) -> CameraCalibration:
         raise CalibrationError(f"{where}: \"rms_px\" must be a non-negative number")
     if not (_is_int(obj["n_points"]) and obj["n_points"] >= 0):
         raise CalibrationError(f"{where}: \"n_points\" must be a non-negative integer")
+    rejected = obj.get("rejected_points", 0)
+    if not (_is_int(rejected) and rejected >= 0):
+        raise CalibrationError(f"{where}: \"rejected_points\" must be a non-negative integer")
     return CameraCalibration(
         dlt=np.array(dlt, dtype=np.float64),
         size=(size[0], size[1]),
         rms_px=float(obj["rms_px"]),
         n_points=obj["n_points"],
+        rejected=rejected,
     )
 
 

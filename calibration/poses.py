@@ -24,6 +24,14 @@ from armcap.types import FloatArray
 from .dlt import MIN_POINTS, MIN_THICKNESS, CalibrationError, reprojection_errors, solve_dlt
 from .file import Calibration, CameraCalibration, camera_name, now_iso
 
+#: A calibration point that the DLT of the other points misses by more than
+#: this many pixels is an outlier. Real bodies and poses held a few degrees
+#: off put points up to about 10-15 px off the nominal targets' DLT; a marker
+#: tracked onto the wrong spot is off by far more.
+OUTLIER_PX = 30.0
+#: ... and dropping it must cut the RMS error of the rest below this fraction.
+RMS_GAIN = 0.5
+
 #: The left side's (shoulder, elbow, hand) targets of poses 1-4 (interface page).
 _LEFT_TARGETS = np.array(
     [
@@ -141,6 +149,55 @@ def _merge_repeated(world: FloatArray, image: FloatArray) -> tuple[FloatArray, F
     return unique[keep], merged[keep]
 
 
+def _rms(world: FloatArray, image: FloatArray, min_thickness: float) -> float:
+    p = solve_dlt(world, image, min_thickness=min_thickness)
+    return float(np.sqrt(np.mean(reprojection_errors(p, world, image) ** 2)))
+
+
+def reject_outliers(
+    world: FloatArray, image: FloatArray, outlier_px: float, min_thickness: float = MIN_THICKNESS
+) -> tuple[FloatArray, FloatArray, int]:
+    """Drop calibration points that the other points' DLT does not predict.
+
+    A marker tracked onto the wrong spot at a pose (a shared colour, an
+    occlusion) gives a point tens or hundreds of pixels off, which a least
+    squares DLT would spread over every camera parameter. Each round, every
+    point is predicted by the DLT of all the others (leave one out); the worst
+    one goes if it is off by more than ``outlier_px``. Points the target
+    mismatch of a real body puts a few pixels off stay, and so does a point
+    whose removal does not at least halve the others' RMS error.
+
+    Args:
+        world: (n, 3) float distinct targets.
+        image: (n, 2) float their image points.
+        outlier_px: how far a left-out point may miss before it is dropped.
+        min_thickness: coplanarity threshold of :func:`solve_dlt`.
+
+    Returns:
+        the kept world (k, 3) and image (k, 2) points and how many were dropped.
+    """
+    dropped = 0
+    while len(world) > MIN_POINTS + 1:
+        misses = np.zeros(len(world))
+        for i in range(len(world)):
+            keep = np.arange(len(world)) != i
+            try:
+                p = solve_dlt(world[keep], image[keep], min_thickness=min_thickness)
+            except CalibrationError:
+                continue  # without this point the rest is degenerate: it must stay
+            misses[i] = reprojection_errors(p, world[i:i + 1], image[i:i + 1])[0]
+        worst = int(np.argmax(misses))
+        if not misses[worst] > outlier_px:
+            break
+        keep = np.arange(len(world)) != worst
+        # A correct point far from the others also has a large leave-one-out
+        # miss; only a point that spoils the fit of all the others is an outlier.
+        if _rms(world[keep], image[keep], min_thickness) > RMS_GAIN * _rms(world, image, min_thickness):
+            break
+        world, image, dropped = world[keep], image[keep], dropped + 1
+    return world, image, dropped
+
+
 def _sizes(size: Sequence[int] | Sequence[Sequence[int]], c: int) -> list[tuple[int, int]]:
     arr = np.asarray(size)
     if arr.shape == (2,):
@@ -155,11 +212,13 @@ def calibrate_poses(
     size: Sequence[int] | Sequence[Sequence[int]],
     targets: npt.ArrayLike = POSE_TARGETS,
     min_thickness: float = MIN_THICKNESS,
+    outlier_px: float = OUTLIER_PX,
 ) -> Calibration:
     """Calibrate every camera from the markers' images in the four poses.
 
     Per camera: every (pose, marker) target with a finite image point,
-    repeated targets (the shoulders) merged, solved by :func:`solve_dlt`.
+    repeated targets (the shoulders) merged, outliers dropped
+    (:func:`reject_outliers`), solved by :func:`solve_dlt`.
 
     Args:
         image_points: (4, c, 6, 2) float, pixel position of each marker in
@@ -168,6 +227,7 @@ def calibrate_poses(
         targets: (4, 6, 3) float body-frame targets, default
             :data:`POSE_TARGETS`.
         min_thickness: coplanarity threshold passed to :func:`solve_dlt`.
+        outlier_px: leave-one-out miss beyond which a point is dropped.
 
     Returns:
         the :class:`Calibration`, method ``"poses-dlt"``, with each
@@ -196,6 +256,7 @@ def calibrate_poses(
                 f"{label}: only {len(world)} calibration points seen, {MIN_POINTS} or more are needed"
             )
         try:
+            world, image, dropped = reject_outliers(world, image, outlier_px, min_thickness)
             p = solve_dlt(world, image, min_thickness=min_thickness)
         except CalibrationError as exc:
             per_pose = np.isfinite(img[:, k]).all(axis=-1).sum(axis=1)
@@ -203,7 +264,7 @@ def calibrate_poses(
                 f"{label}: {exc} (markers seen in poses 1-4: {', '.join(str(int(v)) for v in per_pose)})"
             ) from None
         err = reprojection_errors(p, world, image)
-        cameras.append(CameraCalibration(p, sizes[k], float(np.sqrt(np.mean(err**2))), len(world)))
+        cameras.append(CameraCalibration(p, sizes[k], float(np.sqrt(np.mean(err**2))), len(world), dropped))
     return Calibration(cameras=cameras, created=now_iso(), method="poses-dlt")
 
 

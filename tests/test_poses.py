@@ -168,3 +168,25 @@ def test_average_pose_points_errors() -> None:
         average_pose_points(track, conf[:, :1], frames)
     with pytest.raises(ValueError):
         average_pose_points(track, conf, [0, 30, 60])
+
+
+def test_a_mistracked_point_is_dropped() -> None:
+    """A marker tracked onto another one at a pose must not spoil the DLT."""
+    img = _pose_images()
+    rng = np.random.default_rng(4)
+    img = img + rng.normal(0.0, 1.5, img.shape)
+    img[3, 1, INDEX["left_elbow"]] += (-150.0, 40.0)  # pose 4, right camera: on the wrong blob
+    calib = calibrate_poses(img, (640, 480))
+    assert calib.cameras[0].rejected == 0
+    assert calib.cameras[1].rejected == 1
+    assert calib.cameras[1].rms_px < 3.0
+    res = pose_residuals(calib, img)
+    assert res[3, 1, INDEX["left_elbow"]] > 100.0
+
+
+def test_noisy_but_honest_points_are_all_kept() -> None:
+    rng = np.random.default_rng(5)
+    img = _pose_images() + rng.normal(0.0, 4.0, (4, 2, 6, 2))
+    calib = calibrate_poses(img, (640, 480))
+    assert [cam.rejected for cam in calib.cameras] == [0, 0]
+    assert [cam.n_points for cam in calib.cameras] == [18, 18]
