@@ -18,7 +18,9 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    sits on, or that is nearer to another such filter's position than to
    this filter's last position, or that was background clutter of that
    colour in the T-pose images (same place and size), is skipped; on a
-   free blob the filter is reseeded and measured again.
+   free blob the filter is reseeded and measured again. Two live filters
+   of one colour on one spot: the one whose last position was farther
+   from it is lost.
 
 Confidence is the fraction of particles of high likelihood divided by
 ``CONFIDENT_FRACTION`` (the fraction a healthy filter on a fully visible
@@ -362,7 +364,12 @@ class Tracker:
         return good
 
     def _fix_duplicates(self, good: npt.NDArray[np.intp]) -> None:
-        """Two live filters of one colour on one spot: the weaker is lost."""
+        """Two live filters of one colour on one spot: the one that came from farther is lost.
+
+        The spot belongs to the marker that was there: a filter whose own
+        marker was hidden drifts onto its twin's blob, while the twin's filter
+        stays put. Which one has more good particles says nothing of that.
+        """
         a, b = self._twins
         if a.size == 0:
             return
@@ -371,7 +378,13 @@ class Tracker:
         for i in close:
             ka, kb = a[i], b[i]
             if not (self.lost[ka] or self.lost[kb]):
-                self.lost[kb if good[kb] <= good[ka] else ka] = True
+                spot = 0.5 * (self.points[ka] + self.points[kb])
+                came_a = np.hypot(*(self.last[ka] - spot))
+                came_b = np.hypot(*(self.last[kb] - spot))
+                if not np.isfinite(came_a) or not np.isfinite(came_b):  # no history: keep the stronger
+                    self.lost[kb if good[kb] <= good[ka] else ka] = True
+                else:
+                    self.lost[ka if came_a > came_b else kb] = True
 
     # -- hooks ----------------------------------------------------------------
 
