@@ -290,4 +290,10 @@ def calibrate_session(
     track, conf = collect_pose_points(source, tracker, pose_frames, window, progress)
     relative = np.asarray(pose_frames) - int(pose_frames[0])
     image_points = average_pose_points(track, conf, relative, window=window)
-    return calibrate_poses(image_points, source.size)
+    return calibrate_poses(image_points, source.size, shared=shared_pairs(colours))
+
+
+def shared_pairs(colours: Mapping[str, RGB]) -> list[tuple[int, int]]:
+    """Pairs of marker indices that wear the same colour."""
+    rgb = [tuple(colours[name]) for name in MARKERS]
+    return [(i, j) for i in range(len(rgb)) for j in range(i + 1, len(rgb)) if rgb[i] == rgb[j]]

@@ -43,6 +43,7 @@ from .colour import LUMA_WEIGHT, VALUE_WEIGHT, ColourModel, SlotDistance
 from .detect import TrackingError, detect_tpose, find_blobs
 from .markers import MARKERS
 from .particle import ParticleBank
+from .refine import BlobRefiner
 from .types import BoolArray, FloatArray, Image
 
 __all__ = ["Tracker", "TrackState", "TrackingError"]
@@ -148,6 +149,7 @@ class Tracker:
         self.points: FloatArray = np.full((k, 2), np.nan)
         self.confidence: FloatArray = np.zeros(k)
         self._distance = SlotDistance(self.model, self.marker_of, self.n_particles)  # eq. 2, hot path
+        self._refiner = BlobRefiner(self.model)
 
     # -- set-up ---------------------------------------------------------------
 
@@ -282,6 +284,7 @@ class Tracker:
         self._fix_duplicates(good)
         live = ~self.lost
         self.points[~live] = np.nan
+        self._refine(imgs)
         self.last[live] = self.points[live]
         self.confidence[:] = np.where(live, np.minimum(1.0, good / (CONFIDENT_FRACTION * self.n_particles)), 0.0)
         c = self.n_cameras
@@ -290,6 +293,12 @@ class Tracker:
             confidence=self.confidence.reshape(c, N_MARKERS).copy(),
             lost=self.lost.reshape(c, N_MARKERS).copy(),
         )
+
+    def _refine(self, imgs: list[Image]) -> None:
+        """Move every live estimate to its blob's centroid (:mod:`armcap.refine`)."""
+        for c, img in enumerate(imgs):
+            sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
+            self.points[sl], _ = self._refiner.refine(img, self.points[sl], self.marker_of[sl])
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""

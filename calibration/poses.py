@@ -198,6 +198,53 @@ def reject_outliers(
     return world, image, dropped
 
 
+def resolve_shared(
+    image_points: FloatArray,
+    shared: Sequence[tuple[int, int]],
+    targets: FloatArray,
+    min_thickness: float = MIN_THICKNESS,
+) -> FloatArray:
+    """Undo identity swaps of markers that share a colour, in one camera.
+
+    A tracker can follow the wrong one of two same-coloured markers (paper
+    sec. 3.3 names it as the failure it cannot recover). At a pose the two
+    image points may therefore belong to each other's targets. Every
+    combination of swapping or not, per pose and per shared pair that is
+    seen there, is solved by the DLT; the one that fits best is kept (the
+    unswapped one wins ties). A swap of markers tens of pixels apart moves
+    points far more than any error of proportions or pose.
+
+    Args:
+        image_points : (4, 6, 2) float, one camera's pose points, nan = unseen.
+        shared: pairs of marker indices that share a colour.
+        targets : (4, 6, 3) float.
+        min_thickness: coplanarity threshold of :func:`solve_dlt`.
+
+    Returns:
+        (4, 6, 2) float, the image points with the best assignment.
+    """
+    toggles = [(k, i, j) for k in range(4) for i, j in shared
+               if np.isfinite(image_points[k, [i, j]]).all(axis=-1).any()]
+    if not toggles:
+        return image_points
+    best, best_rms = image_points, np.inf
+    for mask in range(1 << len(toggles)):
+        trial = image_points.copy()
+        for bit, (k, i, j) in enumerate(toggles):
+            if mask >> bit & 1:
+                trial[k, [i, j]] = trial[k, [j, i]]
+        world, image = _merge_repeated(targets.reshape(-1, 3), trial.reshape(-1, 2))
+        if len(world) < MIN_POINTS:
+            continue
+        try:
+            rms = _rms(world, image, min_thickness)
+        except CalibrationError:
+            continue
+        if rms < best_rms - 1e-9:
+            best, best_rms = trial, rms
+    return best
+
+
 def _sizes(size: Sequence[int] | Sequence[Sequence[int]], c: int) -> list[tuple[int, int]]:
     arr = np.asarray(size)
     if arr.shape == (2,):
@@ -213,12 +260,14 @@ def calibrate_poses(
     targets: npt.ArrayLike = POSE_TARGETS,
     min_thickness: float = MIN_THICKNESS,
     outlier_px: float = OUTLIER_PX,
+    shared: Sequence[tuple[int, int]] = (),
 ) -> Calibration:
     """Calibrate every camera from the markers' images in the four poses.
 
     Per camera: every (pose, marker) target with a finite image point,
-    repeated targets (the shoulders) merged, outliers dropped
-    (:func:`reject_outliers`), solved by :func:`solve_dlt`.
+    same-colour swaps undone (:func:`resolve_shared`), repeated targets (the
+    shoulders) merged, outliers dropped (:func:`reject_outliers`), solved by
+    :func:`solve_dlt`.
 
     Args:
         image_points: (4, c, 6, 2) float, pixel position of each marker in
@@ -228,6 +277,8 @@ def calibrate_poses(
             :data:`POSE_TARGETS`.
         min_thickness: coplanarity threshold passed to :func:`solve_dlt`.
         outlier_px: leave-one-out miss beyond which a point is dropped.
+        shared: pairs of marker indices that share a colour (their identities
+            may be swapped at a pose).
 
     Returns:
         the :class:`Calibration`, method ``"poses-dlt"``, with each
@@ -250,7 +301,8 @@ def calibrate_poses(
     cameras = []
     for k in range(c):
         label = f"camera {k + 1} ({camera_name(k)})"
-        world, image = _merge_repeated(tgt.reshape(-1, 3), img[:, k].reshape(-1, 2))
+        points = resolve_shared(img[:, k], shared, tgt, min_thickness)
+        world, image = _merge_repeated(tgt.reshape(-1, 3), points.reshape(-1, 2))
         if len(world) < MIN_POINTS:
             raise CalibrationError(
                 f"{label}: only {len(world)} calibration points seen, {MIN_POINTS} or more are needed"

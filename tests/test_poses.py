@@ -190,3 +190,19 @@ def test_noisy_but_honest_points_are_all_kept() -> None:
     calib = calibrate_poses(img, (640, 480))
     assert [cam.rejected for cam in calib.cameras] == [0, 0]
     assert [cam.n_points for cam in calib.cameras] == [18, 18]
+
+
+def test_same_colour_swaps_are_undone() -> None:
+    """Pink right_shoulder/left_elbow swapped in pose 3 and 4 of one camera: found and undone."""
+    img = _pose_images() + np.random.default_rng(6).normal(0.0, 1.0, (4, 2, 6, 2))
+    swapped = img.copy()
+    rs, le = INDEX["right_shoulder"], INDEX["left_elbow"]
+    for k in (2, 3):
+        swapped[k, 0, [rs, le]] = swapped[k, 0, [le, rs]]
+    swapped[1, 0, rs] = np.nan  # and one of the pair hidden in pose 2
+    pairs = [(rs, le), (INDEX["right_elbow"], INDEX["left_shoulder"])]
+    calib = calibrate_poses(swapped, (640, 480), shared=pairs)
+    clean = calibrate_poses(img, (640, 480), shared=pairs)
+    assert calib.cameras[0].rms_px == pytest.approx(clean.cameras[0].rms_px, rel=0.2)
+    assert calib.cameras[0].rms_px < 2.0
+    assert calibrate_poses(swapped, (640, 480)).cameras[0].rms_px > 2.0

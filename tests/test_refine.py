@@ -1,0 +1,82 @@
+"""Blob-centroid refinement: shaded markers drawn with cv2, exact centres asserted."""
+
+import cv2
+import numpy as np
+import pytest
+
+from armcap.colour import ColourModel
+from armcap.markers import INDEX, REFERENCE_COLOURS, parse_colour
+from armcap.refine import BlobRefiner
+
+COLOURS = {k: parse_colour(v) for k, v in REFERENCE_COLOURS.items()}
+
+
+def shaded_disc(image, centre, radius, rgb, dark=0.45):
+    """A disc whose lower half is shaded to ``dark`` of its colour (light from above)."""
+    h, w = image.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w] + 0.5
+    inside = (xx - centre[0]) ** 2 + (yy - centre[1]) ** 2 <= radius**2
+    shade = np.clip(1.0 - (1.0 - dark) * (yy - (centre[1] - radius)) / (2 * radius), dark, 1.0)
+    bgr = np.array(rgb[::-1], float)
+    image[inside] = np.clip(bgr[None] * shade[inside][:, None], 0, 255).astype(np.uint8)
+
+
+@pytest.fixture
+def refiner():
+    return BlobRefiner(ColourModel(COLOURS))
+
+
+def test_shaded_glove_is_centred(refiner):
+    img = np.full((240, 320, 3), 70, np.uint8)
+    shaded_disc(img, (150.0, 100.0), 22, COLOURS["right_hand"])
+    start = np.array([[146.0, 93.0]])  # an estimate pulled toward the lit side
+    out, area = refiner.refine(img, start, [INDEX["right_hand"]])
+    np.testing.assert_allclose(out[0], (150.0, 100.0), atol=0.3)
+    assert area[0] == pytest.approx(np.pi * 22**2, rel=0.05)
+
+
+def test_red_across_the_hue_wrap(refiner):
+    img = np.full((120, 120, 3), 60, np.uint8)
+    cv2.circle(img, (40, 60), 12, (20, 10, 200), -1)   # H = 177: red on the 180 side
+    cv2.circle(img, (90, 60), 12, (10, 20, 200), -1)   # H = 3: red on the 0 side
+    out, _ = refiner.refine(img, np.array([[38.0, 58.0], [92.0, 62.0]]), [0, 0])
+    np.testing.assert_allclose(out, [[40.5, 60.5], [90.5, 60.5]], atol=0.3)
+
+
+def test_window_at_the_border_and_missing_estimates(refiner):
+    img = np.full((100, 100, 3), 60, np.uint8)
+    cv2.circle(img, (5, 50), 10, COLOURS["left_hand"][::-1], -1)  # cut off by the left edge
+    est = np.array([[6.0, 48.0], [np.nan, np.nan]])
+    out, area = refiner.refine(img, est, [INDEX["left_hand"], INDEX["left_hand"]])
+    ys, xs = np.nonzero(np.all(img == COLOURS["left_hand"][::-1], axis=-1))
+    np.testing.assert_allclose(out[0], (xs.mean() + 0.5, ys.mean() + 0.5), atol=1e-6)
+    assert np.isnan(out[1]).all() and area[1] == 0
+
+
+def test_nearest_blob_when_estimate_falls_between(refiner):
+    img = np.full((120, 160, 3), 60, np.uint8)
+    cv2.circle(img, (50, 60), 8, COLOURS["left_elbow"][::-1], -1)
+    cv2.circle(img, (80, 60), 8, COLOURS["left_elbow"][::-1], -1)
+    out, _ = refiner.refine(img, np.array([[60.0, 60.0]]), [INDEX["left_elbow"]])
+    np.testing.assert_allclose(out[0], (50.5, 60.5), atol=0.3)
+
+
+def test_no_blob_keeps_the_estimate(refiner):
+    img = np.full((100, 100, 3), 60, np.uint8)
+    out, area = refiner.refine(img, np.array([[50.0, 50.0]]), [INDEX["right_elbow"]])
+    np.testing.assert_array_equal(out, [[50.0, 50.0]])
+    assert area[0] == 0
+
+
+def test_grey_marker_is_left_alone():
+    colours = dict(COLOURS, right_hand=(128, 128, 128))
+    refiner = BlobRefiner(ColourModel(colours))
+    img = np.full((100, 100, 3), 60, np.uint8)
+    cv2.circle(img, (50, 50), 10, (128, 128, 128), -1)
+    out, _ = refiner.refine(img, np.array([[44.0, 44.0]]), [INDEX["right_hand"]])
+    np.testing.assert_array_equal(out, [[44.0, 44.0]])
+
+
+def test_shape_checks(refiner):
+    with pytest.raises(ValueError, match="centres"):
+        refiner.refine(np.zeros((10, 10, 3), np.uint8), np.zeros((2, 3)), [0, 0])
