@@ -19,14 +19,17 @@ from .calibration.poses import average_pose_points, calibrate_poses
 from .calibration.triangulate import confidence_from_error, triangulate
 from .errors import ArmcapError
 from .markers import MARKERS, RGB
-from .solve import ARM_BONES, solve_arms
+from .solve import ARM_BONES, solve_arms_batch
 from .sources import FrameSource, SourceError
-from .tracker import Tracker
+from .tracker import Tracker, TrackState
 from .types import FloatArray, Image
 
 if TYPE_CHECKING:
     from .motion import MotionWriter
     from .protocol.sender import VmcSender
+
+#: Frames triangulated and solved together by an offline run.
+BATCH = 32
 
 #: The rest pose (T-pose) of every streamed bone.
 REST_POSE: dict[str, FloatArray] = {name: np.array([0.0, 0.0, 0.0, 1.0]) for name in ARM_BONES}
@@ -116,36 +119,51 @@ class Pipeline:
         """Find the markers in a T-pose (raises TrackingError when not found)."""
         self.tracker.start(images)
 
-    def step(self, images: Sequence[Image], frame: int, t: float) -> FrameResult:
-        """Process one frame pair."""
+    def track(self, images: Sequence[Image]) -> TrackState:
+        """Track one frame pair (secs. 3.2-3.3)."""
+        t0 = time.perf_counter()
+        state = self.tracker.update(images)
+        self.timer.add("track", time.perf_counter() - t0)
+        self.timer.frames += 1
+        return state
+
+    def solve(self, states: Sequence[TrackState], frames: Sequence[int], times: Sequence[float]) -> list[FrameResult]:
+        """Triangulate and solve tracked frames, all at once (eqs. 11-19).
+
+        Frames are independent here but for the held pose: a bone that cannot
+        be solved in a frame keeps its last good rotation, in frame order.
+        Batching many frames costs little more than one.
+        """
         clock = time.perf_counter
         t0 = clock()
-        state = self.tracker.update(images)
+        image = np.stack([s.points for s in states])  # (n, c, 6, 2)
+        n, c = image.shape[:2]
+        flat, error, _ = triangulate(self.params, image.transpose(1, 0, 2, 3).reshape(c, n * len(MARKERS), 2))
+        position = flat.reshape(n, len(MARKERS), 3)
+        error = error.reshape(n, len(MARKERS))
+        track_conf = np.stack([s.confidence for s in states])  # (n, c, 6)
+        seen = np.isfinite(image[..., 0])
+        mean_conf = np.where(seen, track_conf, 0.0).sum(axis=1) / np.maximum(seen.sum(axis=1), 1)
+        confidence = np.where(np.isfinite(position[..., 0]), mean_conf * confidence_from_error(error), 0.0)
         t1 = clock()
-        position, error, views = triangulate(self.params, state.points)
-        seen = np.isfinite(state.points[..., 0])
-        track_conf = np.where(seen, state.confidence, 0.0)
-        mean_conf = track_conf.sum(axis=0) / np.maximum(seen.sum(axis=0), 1)
-        confidence = np.where(np.isfinite(position[:, 0]), mean_conf * confidence_from_error(error), 0.0)
-        t2 = clock()
-        solved = solve_arms(position)
-        for name, q in solved.items():
-            if np.all(np.isfinite(q)):
-                self.pose[name] = q
-        t3 = clock()
-        self.timer.add("track", t1 - t0)
-        self.timer.add("triangulate", t2 - t1)
-        self.timer.add("solve", t3 - t2)
-        self.timer.frames += 1
-        return FrameResult(
-            frame=frame,
-            time=t,
-            image=state.points,
-            position=position,
-            confidence=confidence,
-            bones={k: v.copy() for k, v in self.pose.items()},
-            particles=self.tracker.particles,
-        )
+        quats = solve_arms_batch(position)  # (n, 4, 4) in ARM_BONES order
+        results = []
+        for i in range(n):
+            for b, name in enumerate(ARM_BONES):
+                if np.all(np.isfinite(quats[i, b])):
+                    self.pose[name] = quats[i, b]
+            results.append(FrameResult(frame=int(frames[i]), time=float(times[i]), image=image[i],
+                                       position=position[i], confidence=confidence[i],
+                                       bones={k: v.copy() for k, v in self.pose.items()}))
+        self.timer.add("triangulate", t1 - t0)
+        self.timer.add("solve", clock() - t1)
+        return results
+
+    def step(self, images: Sequence[Image], frame: int, t: float) -> FrameResult:
+        """Process one frame pair: track, triangulate, solve."""
+        result = self.solve([self.track(images)], [frame], [t])[0]
+        result.particles = self.tracker.particles
+        return result
 
 
 @dataclass
@@ -176,6 +194,9 @@ def run_source(
 ) -> RunStats:
     """Process every frame of ``source`` from a T-pose at its first frame.
 
+    Frames are tracked one by one and triangulated, solved, written and sent
+    :data:`BATCH` at a time (one at a time with ``realtime``), in order.
+
     Args:
         source: the frame pairs.
         pipeline: a fresh pipeline for the source's cameras.
@@ -194,25 +215,42 @@ def run_source(
     clock = time.perf_counter
     start = clock()
     triangulated = 0
+    chunk = 1 if realtime else BATCH
+    pending: list[TrackState] = []
+    done = 0
+
+    def flush() -> None:
+        nonlocal triangulated, done
+        if not pending:
+            return
+        indices = range(done, done + len(pending))
+        results = pipeline.solve(pending, list(indices), [i / source.fps for i in indices])
+        pending.clear()
+        for result in results:
+            triangulated += result.tracked
+            if writer is not None:
+                t0 = clock()
+                writer.write(frame_record(result.frame, result.time, result.image, result.position,
+                                          result.confidence, result.bones))
+                timer.add("write", clock() - t0)
+            if sender is not None:
+                if realtime and (delay := start + result.time - clock()) > 0:
+                    time.sleep(delay)
+                t0 = clock()
+                sender.send(result.bones, result.time)
+                timer.add("send", clock() - t0)
+        done += len(results)
+        if progress is not None:
+            progress(done)
+
     index = -1
     for index, frames in enumerate(timed_frames(source, timer)):
         if index == 0:
             pipeline.start(frames)
-        t = index / source.fps
-        result = pipeline.step(frames, index, t)
-        triangulated += result.tracked
-        if writer is not None:
-            t0 = clock()
-            writer.write(frame_record(index, t, result.image, result.position, result.confidence, result.bones))
-            timer.add("write", clock() - t0)
-        if sender is not None:
-            if realtime and (delay := start + t - clock()) > 0:
-                time.sleep(delay)
-            t0 = clock()
-            sender.send(result.bones, t)
-            timer.add("send", clock() - t0)
-        if progress is not None:
-            progress(index + 1)
+        pending.append(pipeline.track(frames))
+        if len(pending) >= chunk:
+            flush()
+    flush()
     if index < 0:
         raise SourceError("the videos have no frames")
     return RunStats(frames=index + 1, seconds=clock() - start, triangulated=triangulated)

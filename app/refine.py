@@ -11,8 +11,7 @@ fraction of the marker's and its value not far below: the whole blob, lit
 and shaded halves alike. The estimate then becomes the centroid of the
 connected blob under it, found in a window round eq. 5's estimate.
 
-All windows of a camera are cut, converted and tested in one go; only the
-connected-component pass runs per window.
+All windows of a camera are cut, converted, tested and labelled in one go.
 """
 
 from __future__ import annotations
@@ -34,8 +33,10 @@ MIN_SATURATION = 0.45
 MIN_VALUE = 0.3
 #: Markers whose reference is less saturated than this have no usable hue: not refined.
 MIN_REFERENCE_SATURATION = 60.0
-#: A blob smaller than this many pixels leaves the estimate as it is.
-MIN_AREA = 12
+#: The window is sampled every this many pixels.
+STEP = 2
+#: A blob of fewer samples than this leaves the estimate as it is.
+MIN_AREA = 4
 
 
 class BlobRefiner:
@@ -44,14 +45,26 @@ class BlobRefiner:
     Args:
         model: the colour model (its ``reference`` gives H, S, V per marker).
         window: half-size of the search window, px.
+        step: the window is sampled every ``step`` pixels (a centroid of
+            hundreds of samples stays well under a pixel off).
     """
 
-    def __init__(self, model: ColourModel, window: int = WINDOW) -> None:
-        self.window = int(window)
+    def __init__(self, model: ColourModel, window: int = WINDOW, step: int = STEP) -> None:
+        self.window, self.step = int(window), int(step)
         ref = model.reference
-        self.hue = ref[:, 0]
-        self.min_s = MIN_SATURATION * ref[:, 1]
-        self.min_v = MIN_VALUE * ref[:, 2]
+        #: Per marker, the HSV boxes (lower, upper) whose union is its blob's colours:
+        #: two boxes where the hue range wraps round 0/180.
+        self.ranges: list[list[tuple[np.ndarray, np.ndarray]]] = []
+        for h0, s0, v0 in ref[:, :3]:
+            lo_s, lo_v = np.ceil(MIN_SATURATION * s0), np.ceil(MIN_VALUE * v0)
+            lo_h, hi_h = int(np.ceil(h0 - HUE_TOLERANCE)), int(np.floor(h0 + HUE_TOLERANCE))
+            spans = [(max(lo_h, 0), min(hi_h, int(HUE_PERIOD) - 1))]
+            if lo_h < 0:
+                spans.append((lo_h + int(HUE_PERIOD), int(HUE_PERIOD) - 1))
+            if hi_h >= HUE_PERIOD:
+                spans.append((0, hi_h - int(HUE_PERIOD)))
+            self.ranges.append([(np.array([a, lo_s, lo_v], np.float64), np.array([b, 255, 255], np.float64))
+                                for a, b in spans])
         self.usable = ref[:, 1] >= MIN_REFERENCE_SATURATION
 
     def refine(self, image: Image, centres: npt.ArrayLike, markers: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -79,14 +92,46 @@ class BlobRefiner:
         if todo.size == 0:
             return out, area
         h, w = image.shape[:2]
-        r = self.window
-        size = 2 * r + 1
+        r, step = self.window, self.step
+        full = 2 * r  # window side in image pixels, sampled every ``step``
+        size = full // step
         # Window origins, clipped so every window lies inside the image.
-        x0 = np.clip(np.floor(centres[todo, 0]).astype(int) - r, 0, max(w - size, 0))
-        y0 = np.clip(np.floor(centres[todo, 1]).astype(int) - r, 0, max(h - size, 0))
-        tiles = np.stack([image[y:y + size, x:x + size] for x, y in zip(x0, y0)])  # (t, s, s, 3)
+        x0 = np.clip(np.floor(centres[todo, 0]).astype(int) - r, 0, max(w - full, 0))
+        y0 = np.clip(np.floor(centres[todo, 1]).astype(int) - r, 0, max(h - full, 0))
+        tiles = np.stack([image[y:y + full:step, x:x + full:step] for x, y in zip(x0, y0)])  # (t, s, s, 3)
         if tiles.shape[1:3] != (size, size):  # an image smaller than one window
             return out, area
+        hsv = cv2.cvtColor(tiles.reshape(-1, size, 3), cv2.COLOR_BGR2HSV).reshape(tiles.shape)
+        m = markers[todo]
+        # One mask image: the tiles stacked, each followed by an empty separator row,
+        # so a single connected-component pass labels every tile's blobs apart.
+        masks = np.zeros((len(todo), size + 1, size), np.uint8)
+        for t, mk in enumerate(m):
+            for lo, hi in self.ranges[mk]:
+                masks[t, :size] |= cv2.inRange(hsv[t], lo, hi)
+        _, labels, stats, cents = cv2.connectedComponentsWithStats(masks.reshape(-1, size), connectivity=8)
+        labels = labels.reshape(len(todo), size + 1, size)
+        tile_of = stats[:, cv2.CC_STAT_TOP] // (size + 1)  # the tile each label lies in
+        sizeable = stats[:, cv2.CC_STAT_AREA] >= MIN_AREA
+        sizeable[0] = False
+        for t, k in enumerate(todo):
+            local = (centres[k] - (x0[t], y0[t]) - 0.5) / step  # estimate in tile pixels (centre origin)
+            col, row = min(max(int(local[0]), 0), size - 1), min(max(int(local[1]), 0), size - 1)
+            label = labels[t, row, col]
+            if label == 0:  # estimate between blobs: the nearest sizeable one in this tile
+                present = np.flatnonzero(sizeable & (tile_of == t))
+                if present.size == 0:
+                    continue
+                offset = np.array([0.0, t * (size + 1)])
+                gaps = np.hypot(*(cents[present] - offset - local).T)
+                label = present[int(np.argmin(gaps))]
+            if stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
+                continue
+            centre = cents[label] - (0.0, t * (size + 1))
+            # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
+            out[k] = centre * step + 0.5 + (x0[t], y0[t])
+            area[k] = stats[label, cv2.CC_STAT_AREA] * step * step
+        return out, area
         hsv = cv2.cvtColor(tiles.reshape(-1, size, 3), cv2.COLOR_BGR2HSV).reshape(tiles.shape)
         m = markers[todo]
         dh = np.abs(hsv[..., 0].astype(np.int16) - self.hue[m, None, None].astype(np.int16))
@@ -97,8 +142,8 @@ class BlobRefiner:
             n, labels, stats, cents = cv2.connectedComponentsWithStats(masks[t], connectivity=8)
             if n < 2:
                 continue
-            local = centres[k] - (x0[t], y0[t])  # estimate in window pixels (corner origin)
-            col, row = int(np.clip(local[0], 0, size - 1)), int(np.clip(local[1], 0, size - 1))
+            local = (centres[k] - (x0[t], y0[t]) - 0.5) / step  # estimate in tile pixels (centre origin)
+            col, row = min(max(int(local[0]), 0), size - 1), min(max(int(local[1]), 0), size - 1)
             label = labels[row, col]
             if label == 0:  # estimate between blobs: the nearest sizeable one
                 sizeable = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1

@@ -13,8 +13,10 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
 4. recovery (sec. 3.3): a filter with fewer than ``min_good`` particles of
    high unnormalised likelihood (eq. 2 distance below ``good_distance``)
    is lost: it reports nan and confidence 0, and each frame blobs of its
-   colour are searched (near its last position first, then the whole
-   image, nearest first). A blob that another filter of the same colour
+   colour are searched, nearest first: round its last position every
+   frame (every other frame once it has been lost for a while), the whole
+   image every third frame; each search is made once a frame per camera
+   and colour. A blob that another filter of the same colour
    sits on, or that is nearer to another such filter's position than to
    this filter's last position, or that was background clutter of that
    colour in the T-pose images (same place and size), is skipped; on a
@@ -57,6 +59,11 @@ SEED_RADIUS = 8.0
 NEAR_SEARCH = 60
 #: Subsampling of the whole-image recovery search.
 WIDE_STEP = 2
+#: A lost filter searches the whole image every this many frames (the region
+#: round its last position every frame); the filters take turns.
+WIDE_EVERY = 3
+#: A filter lost for more frames than this searches only every other frame.
+PATIENT_AFTER = 5
 #: A blob is taken by another filter whose estimate is this close (plus the blob radius), px.
 OCCUPIED_MARGIN = 6.0
 #: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
@@ -150,6 +157,9 @@ class Tracker:
         self.confidence: FloatArray = np.zeros(k)
         self._distance = SlotDistance(self.model, self.marker_of, self.n_particles)  # eq. 2, hot path
         self._refiner = BlobRefiner(self.model)
+        self.frame = 0
+        self.lost_for = np.zeros(k, np.intp)  # frames each filter has been lost
+        self._blob_cache: dict[tuple, tuple[FloatArray, FloatArray]] = {}
 
     # -- set-up ---------------------------------------------------------------
 
@@ -270,6 +280,8 @@ class Tracker:
         """
         bank = self._require()
         imgs = self._check(images)
+        self.frame += 1
+        self._blob_cache.clear()
         bank.predict()
         d2 = self._sq_distance(imgs, None)
         good = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
@@ -332,9 +344,18 @@ class Tracker:
                 return True
         return False
 
+    def _blobs(self, camera: int, img: Image, marker: int, roi: tuple[int, int, int, int] | None,
+               step: int) -> tuple[FloatArray, FloatArray]:
+        """:func:`find_blobs`, once per frame for each camera, colour and region."""
+        key = (camera, int(self.model.group[marker]), roi, step)
+        if key not in self._blob_cache:
+            self._blob_cache[key] = find_blobs(img, self.model, marker, roi=roi, step=step,
+                                               threshold=self.recover_distance)
+        return self._blob_cache[key]
+
     def _free_blob(self, img: Image, k: int, roi: tuple[int, int, int, int] | None, step: int) -> tuple[FloatArray, float] | None:
         """The best unclaimed blob of filter ``k``'s colour: nearest to its last position, else largest."""
-        centres, areas = find_blobs(img, self.model, int(self.marker_of[k]), roi=roi, step=step, threshold=self.recover_distance)
+        centres, areas = self._blobs(k // N_MARKERS, img, int(self.marker_of[k]), roi, step)
         radii = np.sqrt(areas / np.pi)
         order = np.arange(len(areas))
         if np.all(np.isfinite(self.last[k])):
@@ -348,14 +369,17 @@ class Tracker:
         """Re-detect and reseed the lost filters; return the updated good counts."""
         bank = self._require()
         reseeded: list[int] = []
+        self.lost_for = np.where(self.lost, self.lost_for + 1, 0)
         for k in np.flatnonzero(self.lost):
+            if self.lost_for[k] > PATIENT_AFTER and (self.frame + k) % 2:
+                continue  # long hidden: search every other frame
             img = imgs[k // N_MARKERS]
             blob = None
             if np.all(np.isfinite(self.last[k])):
                 x, y = self.last[k]
                 blob = self._free_blob(img, k, (int(x) - NEAR_SEARCH, int(y) - NEAR_SEARCH,
                                                 int(x) + NEAR_SEARCH, int(y) + NEAR_SEARCH), 1)
-            if blob is None:
+            if blob is None and (self.frame + k) % WIDE_EVERY == 0:
                 blob = self._free_blob(img, k, None, WIDE_STEP)
             if blob is not None:
                 bank.reseed([k], blob[0][None], max(2.0, 0.8 * blob[1]))
