@@ -33,8 +33,7 @@ def run_headless(args: argparse.Namespace) -> int:
     pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
     period = 1.0 / session.fps
     with VmcSender([destination]) as sender:
-        start = time.perf_counter()
-        next_status = start + 1.0
+        start = last_status = time.perf_counter()
         frames_done = status_frames = 0
         while args.seconds is None or time.perf_counter() - start < args.seconds:
             source = SimulatorSource(session)
@@ -47,11 +46,11 @@ def run_headless(args: argparse.Namespace) -> int:
                 sender.send(result.bones, time.perf_counter() - start)
                 frames_done += 1
                 now = time.perf_counter()
-                if now >= next_status:
-                    fps = (frames_done - status_frames) / (now - next_status + 1.0)
+                if now - last_status >= 1.0:
+                    fps = (frames_done - status_frames) / (now - last_status)
                     print(f"armcap demo: {now - start:5.1f} s  {fps:4.1f} fps  {result.tracked}/6 markers tracked  "
                           f"{sender.packets_sent} VMC bundles to {destination[0]}:{destination[1]}", file=sys.stderr)
-                    status_frames, next_status = frames_done, now + 1.0
+                    status_frames, last_status = frames_done, now
                 if args.seconds is not None and now - start >= args.seconds:
                     break
                 delay = start + frames_done * period - time.perf_counter()

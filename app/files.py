@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import tempfile
 from pathlib import Path
-from typing import IO, Iterator
+from typing import IO, Any, Iterator
 
 
 @contextlib.contextmanager
@@ -49,3 +50,26 @@ def atomic_path(path: str | os.PathLike[str], suffix: str = "") -> Iterator[Path
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+def read_json(path: str | os.PathLike[str], what: str, error: type[Exception]) -> Any:
+    """Read a JSON file, turning every way it can fail into one ``error`` line.
+
+    Args:
+        path: the file.
+        what: how the message names it (``"colours file"``).
+        error: the exception class to raise.
+
+    Raises:
+        error: when the file is missing, unreadable or not JSON.
+    """
+    source = f"{what} {os.fspath(path)!r}"
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return json.load(fh)
+    except FileNotFoundError:
+        raise error(f"{source} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"{source} cannot be read: {exc}") from None
+    except json.JSONDecodeError as exc:
+        raise error(f"{source} is not valid JSON: {exc}") from None

@@ -13,7 +13,7 @@ import re
 from typing import Mapping
 
 from .errors import ArmcapError
-from .files import atomic_write
+from .files import atomic_write, read_json
 
 #: The marker names in image order of a T-pose.
 MARKERS: tuple[str, ...] = (
@@ -92,15 +92,7 @@ def load_colours(path: str | os.PathLike[str]) -> dict[str, RGB]:
     Raises:
         ColoursError: when the file is missing, not JSON, or incomplete.
     """
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except FileNotFoundError:
-        raise ColoursError(f"colours file {os.fspath(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ColoursError(f"colours file {os.fspath(path)!r} cannot be read: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise ColoursError(f"colours file {os.fspath(path)!r} is not valid JSON: {exc}") from None
+    data = read_json(path, "colours file", ColoursError)
     return validate_colours(data)
 
 

@@ -18,6 +18,7 @@ from .calibration.file import Calibration
 from .calibration.poses import average_pose_points, calibrate_poses
 from .calibration.triangulate import confidence_from_error, triangulate
 from .errors import ArmcapError
+from .identity import AGREE_PX, find_swaps, fundamental
 from .markers import MARKERS, RGB
 from .solve import ARM_BONES, solve_arms_batch
 from .sources import FrameSource, SourceError
@@ -106,6 +107,10 @@ class Pipeline:
         self.tracker = Tracker(colours, n_cameras=len(calibration.cameras), particles=particles, sigma=sigma, seed=seed)
         self.timer = StageTimer()
         self.pose: dict[str, FloatArray] = {k: v.copy() for k, v in REST_POSE.items()}
+        self._pairs = shared_pairs(colours)
+        self._pair_markers = np.array(sorted({m for pair in self._pairs for m in pair}), dtype=np.intp)
+        self._fundamental = fundamental(*self.params) if len(self.params) == 2 and self._pairs else None
+        self._previous = np.full((len(MARKERS), 3), np.nan)
 
     def check_size(self, size: Sequence[int]) -> None:
         """Raise PipelineError unless the calibration is for cameras of ``size``."""
@@ -120,12 +125,25 @@ class Pipeline:
         self.tracker.start(images)
 
     def track(self, images: Sequence[Image]) -> TrackState:
-        """Track one frame pair (secs. 3.2-3.3)."""
+        """Track one frame pair (secs. 3.2-3.3), same-coloured markers checked across the cameras."""
         t0 = time.perf_counter()
         state = self.tracker.update(images)
+        if self._fundamental is not None:
+            for camera, i, j in find_swaps(self.params, self._fundamental, state.points, self._previous, self._pairs):
+                self.tracker.swap(camera, i, j)
+                for arr in (state.points, state.confidence, state.lost):
+                    arr[camera, [i, j]] = arr[camera, [j, i]]
+            self._remember(state)
         self.timer.add("track", time.perf_counter() - t0)
         self.timer.frames += 1
         return state
+
+    def _remember(self, state: TrackState) -> None:
+        """Keep the last known 3D position of the shared-colour markers (for :func:`find_swaps`)."""
+        ids = self._pair_markers
+        x, err, _ = triangulate(self.params, state.points[:, ids])
+        good = np.isfinite(x[:, 0]) & (err < 2.0 * AGREE_PX)
+        self._previous[ids[good]] = x[good]
 
     def solve(self, states: Sequence[TrackState], frames: Sequence[int], times: Sequence[float]) -> list[FrameResult]:
         """Triangulate and solve tracked frames, all at once (eqs. 11-19).

@@ -435,6 +435,20 @@ class Tracker:
         self.lost[k] = False
         self.last[k] = position
 
+    def swap(self, camera: int, a: int, b: int) -> None:
+        """Exchange two filters of one camera: each takes over the other's particles and history.
+
+        Used when the other camera shows that two same-coloured markers'
+        filters follow each other's marker (:mod:`armcap.identity`).
+        """
+        ka, kb = camera * N_MARKERS + a, camera * N_MARKERS + b
+        bank = self._require()
+        soa = bank._soa
+        soa[:, [ka, kb]] = soa[:, [kb, ka]]
+        bank.weights[[ka, kb]] = bank.weights[[kb, ka]]
+        for arr in (self.lost, self.last, self.points, self.confidence, self.lost_for):
+            arr[[ka, kb]] = arr[[kb, ka]]
+
     def mark_lost(self, camera: int, marker: int) -> None:
         """Drop one filter into recovery from the next frame on."""
         self.lost[camera * N_MARKERS + marker] = True

@@ -33,7 +33,7 @@ from typing import Any, Callable, Sequence
 import numpy as np
 import numpy.typing as npt
 
-from armcap.files import atomic_write
+from armcap.files import atomic_write, read_json
 from armcap.types import FloatArray
 
 from .dlt import CalibrationError, decompose
@@ -260,15 +260,7 @@ def load_calibration(path: str | os.PathLike[str]) -> Calibration:
             bad JSON, a wrong format or version, or wrong field lengths.
     """
     source = f"calibration file {os.fspath(path)!r}"
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = json.load(fh)
-    except FileNotFoundError:
-        raise CalibrationError(f"{source} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise CalibrationError(f"{source} cannot be read: {exc}") from None
-    except json.JSONDecodeError as exc:
-        raise CalibrationError(f"{source} is not valid JSON: {exc}") from None
+    data = read_json(path, "calibration file", CalibrationError)
     return calibration_from_dict(data, source)
 
 

@@ -1,0 +1,113 @@
+"""Same-coloured markers put back under their own names, using both cameras.
+
+Two markers of one colour look alike to a camera, so its tracker can follow
+the wrong one (the method paper's sec. 3.3 failure). The other camera tells:
+a marker's two image points must lie on each other's epipolar lines. For each
+shared-colour pair, the as-tracked correspondences and the crossed ones are
+compared by their epipolar distance; when only the crossed ones agree, one
+camera has the pair swapped. Which camera is decided in 3D: the crossed
+correspondences triangulate to two points, and the labelling that keeps each
+marker nearer to where it was a moment ago wins.
+
+Pure numpy; the pipeline applies the swaps to the tracker.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+from .calibration.triangulate import triangulate
+from .types import FloatArray, check_shape
+
+#: Correspondences whose epipolar distance is below this agree, px.
+AGREE_PX = 6.0
+#: As-tracked correspondences this many times AGREE_PX apart are wrong.
+SWAP_RATIO = 3.0
+#: A relabelled marker may be at most this far (body units) from where it was.
+MAX_JUMP = 25.0
+
+
+def projection_matrix(p: npt.ArrayLike) -> FloatArray:
+    """The 3x4 matrix of a DLT's p1..p11 (eqs. 6-7, p12 = 1)."""
+    p = np.asarray(p, dtype=np.float64)
+    return np.append(p, 1.0).reshape(3, 4)
+
+
+def fundamental(p_left: npt.ArrayLike, p_right: npt.ArrayLike) -> FloatArray:
+    """The fundamental matrix ``F`` of two DLT cameras: ``x_right^T F x_left = 0``.
+
+    Args:
+        p_left, p_right : (11,) float DLT parameters.
+
+    Returns:
+        (3, 3) float, scaled to unit Frobenius norm.
+    """
+    a, b = projection_matrix(p_left), projection_matrix(p_right)
+    centre = np.linalg.svd(a)[2][-1]  # the left camera's centre: a @ centre = 0
+    e = b @ centre
+    ex = np.array([[0.0, -e[2], e[1]], [e[2], 0.0, -e[0]], [-e[1], e[0], 0.0]])
+    f = ex @ b @ np.linalg.pinv(a)
+    return f / np.linalg.norm(f)
+
+
+def epipolar_distance(f: FloatArray, left: npt.ArrayLike, right: npt.ArrayLike) -> FloatArray:
+    """Symmetric epipolar distance in pixels of point pairs ``(..., 2)``; nan where either is nan."""
+    x1 = np.concatenate([np.asarray(left, float), np.ones(np.shape(left)[:-1] + (1,))], axis=-1)
+    x2 = np.concatenate([np.asarray(right, float), np.ones(np.shape(right)[:-1] + (1,))], axis=-1)
+    l2 = x1 @ f.T  # epipolar lines in the right image
+    l1 = x2 @ f  # ... in the left image
+    r = np.abs(np.sum(x2 * l2, axis=-1))
+    return 0.5 * (r / np.hypot(l2[..., 0], l2[..., 1]) + r / np.hypot(l1[..., 0], l1[..., 1]))
+
+
+def find_swaps(
+    params: FloatArray,
+    f: FloatArray,
+    points: FloatArray,
+    previous: FloatArray,
+    pairs: Sequence[tuple[int, int]],
+) -> list[tuple[int, int, int]]:
+    """Which camera has which shared-colour pair swapped.
+
+    Args:
+        params : (2, 11) float, the two cameras' DLTs.
+        f : (3, 3) float, their fundamental matrix (:func:`fundamental`).
+        points : (2, 6, 2) float, this frame's tracked points, nan = lost.
+        previous : (6, 3) float, each marker's last known body-frame position (nan = unknown).
+        pairs: marker index pairs that share a colour.
+
+    Returns:
+        ``(camera, i, j)`` for each pair to swap in that camera.
+
+    Raises:
+        ValueError: on arrays of the wrong shape.
+    """
+    check_shape(points, (2, None, 2), "points")
+    swaps = []
+    for i, j in pairs:
+        (a0, b0), (a1, b1) = points[0, [i, j]], points[1, [i, j]]
+        keep = epipolar_distance(f, np.stack([a0, b0]), np.stack([a1, b1]))
+        cross = epipolar_distance(f, np.stack([b0, a0]), np.stack([a1, b1]))
+        keep_ok, cross_ok = keep[np.isfinite(keep)], cross[np.isfinite(cross)]
+        if cross_ok.size == 0 or cross_ok.max() > AGREE_PX:
+            continue  # the crossed correspondences do not agree either: nothing to fix here
+        if keep_ok.size and keep_ok.max() < SWAP_RATIO * AGREE_PX:
+            continue  # nothing as tracked disagrees (points level with each other agree both ways)
+        # Crossed: filter i in camera 0 sees what filter i in camera 1 does not.
+        # Triangulate the crossed correspondences: (b0, a1) and (a0, b1).
+        image = np.stack([np.stack([b0, a0]), np.stack([a1, b1])])  # (2 cams, 2 points, 2)
+        x, _, _ = triangulate(params, image)
+        # Swapping camera 0 names (b0, a1) i and (a0, b1) j; swapping camera 1 the reverse.
+        ref_i, ref_j = previous[i], previous[j]
+        if not (np.isfinite(ref_i).all() and np.isfinite(ref_j).all()):
+            continue
+        c0 = np.array([np.linalg.norm(x[0] - ref_i), np.linalg.norm(x[1] - ref_j)])
+        c1 = np.array([np.linalg.norm(x[1] - ref_i), np.linalg.norm(x[0] - ref_j)])
+        cost_c0, cost_c1 = np.nanmax(c0, initial=0.0), np.nanmax(c1, initial=0.0)
+        if min(cost_c0, cost_c1) > MAX_JUMP:
+            continue  # neither labelling is where the markers were: not a swap
+        swaps.append((0 if cost_c0 <= cost_c1 else 1, i, j))
+    return swaps

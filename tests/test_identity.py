@@ -1,0 +1,71 @@
+"""Same-coloured markers swapped in one camera are found from the other camera."""
+
+import cv2
+import numpy as np
+
+from armcap.calibration.dlt import solve_dlt
+from armcap.calibration.poses import POSE_TARGETS
+from armcap.identity import epipolar_distance, find_swaps, fundamental
+from armcap.markers import INDEX
+
+K = np.array([[450.0, 0.0, 320.0], [0.0, 450.0, 240.0], [0.0, 0.0, 1.0]])
+RS, LE = INDEX["right_shoulder"], INDEX["left_elbow"]
+
+
+def camera(centre):
+    z = -np.asarray(centre, float) / np.linalg.norm(centre)
+    x = np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    r = np.stack([x, np.cross(z, x), z])
+    return cv2.Rodrigues(r)[0].ravel(), -r @ np.asarray(centre, float)
+
+
+CAMS = [camera([120.0, 30.0, 420.0]), camera([-140.0, 10.0, 400.0])]
+
+
+def project(points):
+    return np.stack([cv2.projectPoints(points.reshape(-1, 1, 3), r, t, K, None)[0].reshape(-1, 2) + 0.5
+                     for r, t in CAMS])
+
+
+def params():
+    rng = np.random.default_rng(1)
+    world = rng.uniform(-200, 200, (30, 3))
+    uv = project(world)
+    return np.stack([solve_dlt(world, uv[c]) for c in range(2)])
+
+
+def test_epipolar_distance_is_zero_for_true_correspondences():
+    p = params()
+    f = fundamental(*p)
+    uv = project(POSE_TARGETS[2])
+    d = epipolar_distance(f, uv[0], uv[1])
+    assert np.all(d < 1e-6)
+    wrong = epipolar_distance(f, uv[0, [RS]], uv[1, [LE]])
+    assert wrong[0] > 20.0
+    assert np.isnan(epipolar_distance(f, np.full((1, 2), np.nan), uv[1, :1]))[0]
+
+
+def test_a_swap_in_either_camera_is_found_and_located():
+    p = params()
+    f = fundamental(*p)
+    previous = POSE_TARGETS[2].copy()
+    pairs = [(RS, LE), (INDEX["right_elbow"], INDEX["left_shoulder"])]
+    uv = project(POSE_TARGETS[2] + [0.0, 2.0, 0.0])  # a moment later, a little higher
+    assert find_swaps(p, f, uv, previous, pairs) == []
+    for cam in (0, 1):
+        swapped = uv.copy()
+        swapped[cam, [RS, LE]] = swapped[cam, [LE, RS]]
+        assert find_swaps(p, f, swapped, previous, pairs) == [(cam, RS, LE)]
+
+
+def test_one_lost_twin_on_the_others_blob():
+    """Camera 0: left_elbow lost, right_shoulder's filter on the left elbow's blob."""
+    p = params()
+    f = fundamental(*p)
+    uv = project(POSE_TARGETS[2])
+    bad = uv.copy()
+    bad[0, RS] = uv[0, LE]
+    bad[0, LE] = np.nan
+    swaps = find_swaps(p, f, bad, POSE_TARGETS[2], [(RS, LE)])
+    assert swaps == [(0, RS, LE)]
