@@ -34,6 +34,9 @@ from armcap.calibration.file import load_calibration  # noqa: E402
 from armcap.evaluate import elbow_angles, pose_errors, tracking_errors  # noqa: E402
 
 
+POOLED: dict[str, list[np.ndarray]] = {"direction": [], "elbow": [], "within": []}
+
+
 def run_slow(seed: int) -> dict:
     folder = simulated("slow", seed)
     info = session_info(folder)
@@ -43,7 +46,11 @@ def run_slow(seed: int) -> dict:
     track = tracking_errors(image, truth["image"], truth["visible"])
     worst, where = track.worst_within(15.0)
     start, end = info["motion_range"]
-    pose = pose_errors(position[start:end], truth["points3d"][start:end]).summary()
+    errors = pose_errors(position[start:end], truth["points3d"][start:end])
+    pose = errors.summary()
+    POOLED["direction"].append(errors.direction.ravel())
+    POOLED["elbow"].append(errors.elbow.ravel())
+    POOLED["within"].append(track.within(15.0).ravel())
     rms = [cam.rms_px for cam in load_calibration(calib).cameras]
     return {"seed": seed, "within15_worst": worst, "within15_worst_marker": where,
             "within15_all": float(np.nanmean(track.within(15.0))), "calibration_rms_px": rms, **pose}
@@ -81,6 +88,12 @@ def main() -> None:
         print(f"| {r['seed']} | {100 * r['within15_worst']:.1f}% ({r['within15_worst_marker']}) | "
               f"{100 * r['within15_all']:.1f}% | {r['direction_median']:.2f} deg | {r['direction_p95']:.2f} deg | "
               f"{r['elbow_median']:.2f} deg | {', '.join(f'{v:.2f}' for v in r['calibration_rms_px'])} |")
+    d = np.concatenate(POOLED["direction"])
+    e = np.concatenate(POOLED["elbow"])
+    w = np.concatenate(POOLED["within"])
+    d, e = d[np.isfinite(d)], e[np.isfinite(e)]
+    print(f"| all (pooled) | {100 * w.min():.1f}% (worst); {np.mean(w >= 0.99) * 100:.0f}% of marker-camera tracks >= 99% | "
+          f"| {np.median(d):.2f} deg | {np.percentile(d, 95):.2f} deg | {np.median(e):.2f} deg | |")
     print("\nangle check (paper sec. 6.2; published: 3.22 deg at 90, 4.35 deg at 180):")
     print("| seed | mean error at 90 deg | mean error at 180 deg |")
     print("| --- | --- | --- |")

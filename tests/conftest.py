@@ -13,11 +13,11 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 
 @pytest.fixture(scope="session")
 def session_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A simulated ``slow`` session (20 s, seed 0): left.mp4, right.mp4, colors.json, session.json, truth.npz."""
+    """A simulated ``slow`` session (20 s, seed 2): left.mp4, right.mp4, colors.json, session.json, truth.npz."""
     from armcap.sim import write_session
 
     out = tmp_path_factory.mktemp("session")
-    write_session(out, scenario="slow", seconds=20.0, seed=0)
+    write_session(out, scenario="slow", seconds=20.0, seed=2)
     return out
 
 

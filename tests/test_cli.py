@@ -78,11 +78,11 @@ def test_process_end_to_end(session_dir: Path, session_info: dict, calibrated: P
     image, position, _ = (np.stack(c) for c in zip(*(record_arrays(r) for r in records)))
     truth = np.load(session_dir / "truth.npz")
     frac = tracking_errors(image, truth["image"], truth["visible"]).within(15.0)
-    assert frac.min() >= 0.97, frac
+    assert frac.min() >= 0.98, frac
     start, end = session_info["motion_range"]
     summary = pose_errors(position[start:end], truth["points3d"][start:end]).summary()
-    assert summary["direction_median"] <= 6.0, summary
-    assert summary["elbow_median"] <= 5.0, summary
+    assert summary["direction_median"] <= 5.5, summary
+    assert summary["elbow_median"] <= 4.5, summary
 
 
 def test_process_streams_vmc(session_dir: Path, calibrated: Path, tmp_path: Path):
