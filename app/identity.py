@@ -6,8 +6,10 @@ a marker's two image points must lie on each other's epipolar lines. For each
 shared-colour pair, the as-tracked correspondences and the crossed ones are
 compared by their epipolar distance; when only the crossed ones agree, one
 camera has the pair swapped. Which camera is decided in 3D: the crossed
-correspondences triangulate to two points, and the labelling that keeps each
-marker nearer to where it was a moment ago wins.
+correspondences triangulate to two points, and the labelling whose points sit
+at the body's segment lengths from their neighbours (shoulder width 100,
+upper arm and forearm 75) wins; where no neighbour is seen, the one that
+keeps each marker nearer to where it was.
 
 Pure numpy; the pipeline applies the swaps to the tracker.
 """
@@ -63,6 +65,29 @@ def epipolar_distance(f: FloatArray, left: npt.ArrayLike, right: npt.ArrayLike) 
     return 0.5 * (r / np.hypot(l2[..., 0], l2[..., 1]) + r / np.hypot(l1[..., 0], l1[..., 1]))
 
 
+#: Body segments (marker, marker, nominal length in body units).
+SEGMENTS = ((2, 3, 100.0), (2, 1, 75.0), (1, 0, 75.0), (3, 4, 75.0), (4, 5, 75.0))
+
+
+def _chain_cost(candidates: dict[int, FloatArray], current: FloatArray) -> float:
+    """How far a labelling puts markers from their neighbours' nominal distances.
+
+    Args:
+        candidates: marker -> its (3,) position under the labelling.
+        current : (6, 3) float, this frame's triangulated markers (nan = unknown).
+
+    Returns:
+        the mean absolute length error of the segments touching the
+        candidates, nan where no such segment can be measured.
+    """
+    pos = current.copy()
+    for m, x in candidates.items():
+        pos[m] = x
+    errs = [abs(np.linalg.norm(pos[a] - pos[b]) - length) for a, b, length in SEGMENTS
+            if (a in candidates or b in candidates) and np.isfinite(pos[[a, b]]).all()]
+    return float(np.mean(errs)) if errs else float("nan")
+
+
 def find_swaps(
     params: FloatArray,
     f: FloatArray,
@@ -76,7 +101,8 @@ def find_swaps(
         params : (2, 11) float, the two cameras' DLTs.
         f : (3, 3) float, their fundamental matrix (:func:`fundamental`).
         points : (2, 6, 2) float, this frame's tracked points, nan = lost.
-        previous : (6, 3) float, each marker's last known body-frame position (nan = unknown).
+        previous : (6, 3) float, each marker's last known body-frame position
+            (nan = unknown), used where no neighbour is seen.
         pairs: marker index pairs that share a colour.
 
     Returns:
@@ -87,6 +113,7 @@ def find_swaps(
     """
     check_shape(points, (2, None, 2), "points")
     swaps = []
+    current: FloatArray | None = None  # this frame's 3D, triangulated only when needed
     for i, j in pairs:
         (a0, b0), (a1, b1) = points[0, [i, j]], points[1, [i, j]]
         keep = epipolar_distance(f, np.stack([a0, b0]), np.stack([a1, b1]))
@@ -96,18 +123,19 @@ def find_swaps(
             continue  # the crossed correspondences do not agree either: nothing to fix here
         if keep_ok.size and keep_ok.max() < SWAP_RATIO * AGREE_PX:
             continue  # nothing as tracked disagrees (points level with each other agree both ways)
-        # Crossed: filter i in camera 0 sees what filter i in camera 1 does not.
-        # Triangulate the crossed correspondences: (b0, a1) and (a0, b1).
+        # Crossed: triangulate the crossed correspondences (b0, a1) and (a0, b1).
         image = np.stack([np.stack([b0, a0]), np.stack([a1, b1])])  # (2 cams, 2 points, 2)
         x, _, _ = triangulate(params, image)
         # Swapping camera 0 names (b0, a1) i and (a0, b1) j; swapping camera 1 the reverse.
-        ref_i, ref_j = previous[i], previous[j]
-        if not (np.isfinite(ref_i).all() and np.isfinite(ref_j).all()):
-            continue
-        c0 = np.array([np.linalg.norm(x[0] - ref_i), np.linalg.norm(x[1] - ref_j)])
-        c1 = np.array([np.linalg.norm(x[1] - ref_i), np.linalg.norm(x[0] - ref_j)])
-        cost_c0, cost_c1 = np.nanmax(c0, initial=0.0), np.nanmax(c1, initial=0.0)
-        if min(cost_c0, cost_c1) > MAX_JUMP:
-            continue  # neither labelling is where the markers were: not a swap
+        if current is None:
+            current, _, _ = triangulate(params, points)
+        cost_c0 = _chain_cost({i: x[0], j: x[1]}, current)
+        cost_c1 = _chain_cost({i: x[1], j: x[0]}, current)
+        if not np.isfinite(cost_c0) or not np.isfinite(cost_c1):  # no neighbours seen: where they were
+            ref_i, ref_j = previous[i], previous[j]
+            cost_c0 = max(np.linalg.norm(x[0] - ref_i), np.linalg.norm(x[1] - ref_j))
+            cost_c1 = max(np.linalg.norm(x[1] - ref_i), np.linalg.norm(x[0] - ref_j))
+            if not min(cost_c0, cost_c1) <= MAX_JUMP:
+                continue  # neither labelling is where the markers were: not a swap
         swaps.append((0 if cost_c0 <= cost_c1 else 1, i, j))
     return swaps

@@ -340,7 +340,11 @@ class Tracker:
             gap = float(np.hypot(*(pos - centre)))
             if not self.lost[j] and gap < radius + OCCUPIED_MARGIN:
                 return True
-            if np.all(np.isfinite(mine)) and gap < float(np.hypot(*(mine - centre))):
+            # Nearer to the twin than to where this filter was: the twin's, unless this
+            # filter was lost on the twin's own spot (it had drifted there), where
+            # nearness says nothing.
+            apart = np.all(np.isfinite(mine)) and float(np.hypot(*(mine - pos))) > radius + OCCUPIED_MARGIN
+            if apart and gap < float(np.hypot(*(mine - centre))):
                 return True
         return False
 

@@ -26,9 +26,11 @@ from .file import Calibration, CameraCalibration, camera_name, now_iso
 
 #: A calibration point that the DLT of the other points misses by more than
 #: this many pixels is an outlier. Real bodies and poses held a few degrees
-#: off put points up to about 10-15 px off the nominal targets' DLT; a marker
-#: tracked onto the wrong spot is off by far more.
-OUTLIER_PX = 30.0
+#: off put points off the nominal targets' DLT, and the arms-forward hands,
+#: the only points that far forward, are missed by up to about 35 px when
+#: left out (measured on the simulator); a marker tracked onto the wrong spot
+#: is off by far more.
+OUTLIER_PX = 60.0
 #: ... and dropping it must cut the RMS error of the rest below this fraction.
 RMS_GAIN = 0.5
 
