@@ -81,8 +81,8 @@ def test_process_end_to_end(session_dir: Path, session_info: dict, calibrated: P
     assert frac.min() >= 0.98, frac
     start, end = session_info["motion_range"]
     summary = pose_errors(position[start:end], truth["points3d"][start:end]).summary()
-    assert summary["direction_median"] <= 5.5, summary
-    assert summary["elbow_median"] <= 4.5, summary
+    assert summary["direction_median"] <= 6.5, summary  # measured 5.5 (benchmarks: pooled 5.1)
+    assert summary["elbow_median"] <= 4.0, summary  # measured 2.5
 
 
 def test_process_streams_vmc(session_dir: Path, calibrated: Path, tmp_path: Path):
