@@ -208,18 +208,12 @@ def arm_primitives(performer: Performer, frame: FloatArray, colours: list[tuple[
         colours: the six marker colours (RGB) in marker order.
     """
     m = frame[:6]
-    _, ax = _torso_axes(frame)
     prims = []
     for sh, el, ha in ((2, 1, 0), (3, 4, 5)):
         upper = _unit(m[el] - m[sh])
         fore = _unit(m[ha] - m[el])
         prims.append(Primitive("capsule", SLEEVE, m[sh], m[el], 0.045))
         prims.append(Primitive("capsule", SKIN, m[el], m[ha] - WRIST * fore, 0.03))
-        hinge = np.cross(upper, fore)  # the elbow's hinge axis; any perpendicular when straight
-        if np.linalg.norm(hinge) < 1e-3:
-            hinge = np.cross(fore, ax[1] if abs(float(fore @ ax[1])) < 0.9 else ax[2])
-        side = _unit(hinge)
-        bend = np.cross(side, fore)  # across the palm, perpendicular to the forearm
         prims.append(Primitive("capsule", colours[ha], m[ha] - GLOVE[0] * fore, m[ha] + GLOVE[0] * fore, GLOVE[1],
                                marker=ha))
         elbow_axis = _unit(upper + fore)
