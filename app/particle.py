@@ -94,6 +94,11 @@ class ParticleBank:
         """``(K, N, 2) float32`` view of the particle positions."""
         return self.state[..., :2]
 
+    def swap(self, a: int, b: int) -> None:
+        """Exchange the particles and weights of filters ``a`` and ``b``."""
+        self._soa[:, [a, b]] = self._soa[:, [b, a]]
+        self.weights[[a, b]] = self.weights[[b, a]]
+
     def reseed(
         self,
         k_indices: npt.ArrayLike,

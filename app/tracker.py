@@ -446,10 +446,7 @@ class Tracker:
         filters follow each other's marker (:mod:`armcap.identity`).
         """
         ka, kb = camera * N_MARKERS + a, camera * N_MARKERS + b
-        bank = self._require()
-        soa = bank._soa
-        soa[:, [ka, kb]] = soa[:, [kb, ka]]
-        bank.weights[[ka, kb]] = bank.weights[[kb, ka]]
+        self._require().swap(ka, kb)
         for arr in (self.lost, self.last, self.points, self.confidence, self.lost_for):
             arr[[ka, kb]] = arr[[kb, ka]]
 

@@ -126,3 +126,16 @@ def test_reseed_places_particles_in_a_disc_at_rest() -> None:
     assert np.all(bank.state[1] == 1.0)
     with pytest.raises(ValueError):
         bank.reseed([0], [[np.nan, 1.0]], 3.0)
+
+
+def test_swap_exchanges_two_filters():
+    import numpy as np
+    from armcap.particle import ParticleBank
+
+    bank = ParticleBank(3, 50, (640, 480), rng=np.random.default_rng(0))
+    bank.reseed([0, 1, 2], np.array([[10.0, 10.0], [100.0, 200.0], [300.0, 50.0]]), 2.0)
+    before = bank.state.copy()
+    bank.swap(0, 2)
+    np.testing.assert_array_equal(bank.state[0], before[2])
+    np.testing.assert_array_equal(bank.state[2], before[0])
+    np.testing.assert_array_equal(bank.state[1], before[1])

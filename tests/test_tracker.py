@@ -155,3 +155,18 @@ def test_lost_filter_is_not_reseeded_onto_tpose_clutter() -> None:
     for i in range(30, 34):
         state = tracker.update(scene.frame(i))
     assert np.all(errors(state.points, 33)[:, 2] < 6.0)
+
+
+def test_swap_hook_exchanges_two_filters() -> None:
+    """Swapping the two pink filters of camera 0 makes each follow the other's disc."""
+    scene = Scene(5)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=5)
+    tracker.start(scene.frame(0))
+    tracker.update(scene.frame(0))
+    rs, le = MARKERS.index("right_shoulder"), MARKERS.index("left_elbow")
+    tracker.swap(0, rs, le)
+    state = tracker.update(scene.frame(1))
+    t = truth(1, 0)
+    assert np.hypot(*(state.points[0, rs] - t[le])) < 3.0
+    assert np.hypot(*(state.points[0, le] - t[rs])) < 3.0
+    assert errors(state.points, 1)[1].max() < 3.0  # camera 1 untouched
