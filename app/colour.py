@@ -143,6 +143,11 @@ class ColourModel:
             np.array([[self.luma_weight**2, 1.0, 1.0]], np.float32),
         )
 
+    def shared_pairs(self) -> list[tuple[int, int]]:
+        """Pairs ``(i, j)``, ``i < j``, of markers that share a colour."""
+        n = len(self.group)
+        return [(i, j) for i in range(n) for j in range(i + 1, n) if self.group[i] == self.group[j]]
+
     def members(self, marker: int) -> list[int]:
         """Return the markers that share ``marker``'s colour, itself included."""
         return [int(i) for i in np.flatnonzero(self.group == self.group[marker])]

@@ -22,6 +22,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .calibration.triangulate import triangulate
+from .markers import CHAINS
 from .types import FloatArray, check_shape
 
 #: Correspondences whose epipolar distance is below this agree, px.
@@ -65,8 +66,9 @@ def epipolar_distance(f: FloatArray, left: npt.ArrayLike, right: npt.ArrayLike) 
     return 0.5 * (r / np.hypot(l2[..., 0], l2[..., 1]) + r / np.hypot(l1[..., 0], l1[..., 1]))
 
 
-#: Body segments (marker, marker, nominal length in body units).
-SEGMENTS = ((2, 3, 100.0), (2, 1, 75.0), (1, 0, 75.0), (3, 4, 75.0), (4, 5, 75.0))
+#: Body segments (marker, marker, nominal length in body units): the shoulders, then each arm.
+SEGMENTS = ((CHAINS[0][0], CHAINS[1][0], 100.0),) + tuple(
+    seg for shoulder, elbow, hand in CHAINS for seg in ((shoulder, elbow, 75.0), (elbow, hand, 75.0)))
 
 
 def _chain_cost(candidates: dict[int, FloatArray], current: FloatArray) -> float:

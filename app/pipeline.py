@@ -107,7 +107,7 @@ class Pipeline:
         self.tracker = Tracker(colours, n_cameras=len(calibration.cameras), particles=particles, sigma=sigma, seed=seed)
         self.timer = StageTimer()
         self.pose: dict[str, FloatArray] = {k: v.copy() for k, v in REST_POSE.items()}
-        self._pairs = shared_pairs(colours)
+        self._pairs = self.tracker.model.shared_pairs()
         self._pair_markers = np.array(sorted({m for pair in self._pairs for m in pair}), dtype=np.intp)
         self._fundamental = fundamental(*self.params) if len(self.params) == 2 and self._pairs else None
         self._previous = np.full((len(MARKERS), 3), np.nan)
@@ -341,15 +341,8 @@ def calibrate_session(
         TrackingError: no T-pose at the first pose frame.
         CalibrationError: the poses give a degenerate calibration.
     """
-    n_cameras = 2
-    tracker = Tracker(colours, n_cameras=n_cameras, particles=particles, sigma=sigma, seed=seed)
+    tracker = Tracker(colours, n_cameras=2, particles=particles, sigma=sigma, seed=seed)
     track, conf = collect_pose_points(source, tracker, pose_frames, window, progress)
     relative = np.asarray(pose_frames) - int(pose_frames[0])
     image_points = average_pose_points(track, conf, relative, window=window)
-    return calibrate_poses(image_points, source.size, shared=shared_pairs(colours))
-
-
-def shared_pairs(colours: Mapping[str, RGB]) -> list[tuple[int, int]]:
-    """Pairs of marker indices that wear the same colour."""
-    rgb = [tuple(colours[name]) for name in MARKERS]
-    return [(i, j) for i in range(len(rgb)) for j in range(i + 1, len(rgb)) if rgb[i] == rgb[j]]
+    return calibrate_poses(image_points, source.size, shared=tracker.model.shared_pairs())

@@ -141,13 +141,8 @@ class Tracker:
         self.marker_of = np.tile(np.arange(N_MARKERS), self.n_cameras)  # (K,)
         self._all = np.arange(k)
         # Pairs of filters of one camera whose markers share a colour.
-        pairs = [
-            (c * N_MARKERS + i, c * N_MARKERS + j)
-            for c in range(self.n_cameras)
-            for i in range(N_MARKERS)
-            for j in range(i + 1, N_MARKERS)
-            if self.model.group[i] == self.model.group[j]
-        ]
+        pairs = [(c * N_MARKERS + i, c * N_MARKERS + j)
+                 for c in range(self.n_cameras) for i, j in self.model.shared_pairs()]
         self._twins = tuple(np.array(p, dtype=np.intp).reshape(-1) for p in zip(*pairs)) if pairs else (
             np.zeros(0, np.intp), np.zeros(0, np.intp))
         self.bank: ParticleBank | None = None

@@ -149,3 +149,11 @@ def test_distance_image_fast_path_equals_features_path() -> None:
         np.testing.assert_allclose(model.sq_distance_image(img, m), model.sq_distance(feats, m), rtol=1e-5, atol=1e-2)
         np.testing.assert_allclose(model.distance_image(img, m), model.distance_image(feats, m), rtol=1e-4, atol=1e-3)
         assert np.array_equal(model.mask(img, m, 80.0), model.mask(feats, m, 80.0))
+
+
+def test_shared_pairs_of_the_reference_colours():
+    from armcap.colour import ColourModel
+    from armcap.markers import INDEX, REFERENCE_COLOURS
+
+    pairs = ColourModel(REFERENCE_COLOURS).shared_pairs()
+    assert pairs == [(INDEX["right_elbow"], INDEX["left_shoulder"]), (INDEX["right_shoulder"], INDEX["left_elbow"])]
