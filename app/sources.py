@@ -101,6 +101,9 @@ class VideoPair:
             for cap in self._captures:
                 for _ in range(start):
                     cap.grab()
+            self._readers = [_Reader(cap) for cap in self._captures]
+            for reader in self._readers:
+                reader.start()
         except BaseException:
             self.close()
             raise
@@ -151,10 +154,6 @@ class VideoPair:
             SourceError: when one video ends before the other, or a frame has
                 another size than the first.
         """
-        if not self._readers:  # decoding starts at the first read, not when a pair is only probed
-            self._readers = [_Reader(cap) for cap in self._captures]
-            for reader in self._readers:
-                reader.start()
         frames = [reader.get() for reader in self._readers]
         missing = [i for i, f in enumerate(frames) if f is None]
         if len(missing) == len(frames):
