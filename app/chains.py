@@ -1,0 +1,172 @@
+"""The arm chains' constant lengths: measured as the session goes, and used to
+place a marker that only one camera sees.
+
+A marker seen by one camera lies on that camera's ray through its image
+point. Its chain neighbour (the shoulder for an elbow, the elbow for a hand,
+the other shoulder for a shoulder) is at a fixed distance, so the marker is
+where the ray meets the sphere of that radius round the neighbour: of the
+two crossings the one nearer to where the marker was. A ray that misses the
+sphere (tracking noise, or a wrong length) gives the ray's point nearest to
+it. This keeps an arm moving while one camera is blocked, instead of
+freezing it.
+
+Lengths start at the interface page's nominal ones (shoulder width 100,
+upper arm and forearm 75) and follow the median of the well triangulated
+measurements, since nobody has exactly the nominal proportions.
+
+Pure numpy.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import numpy.typing as npt
+
+from .calibration.triangulate import projection_matrices
+from .markers import CHAINS
+from .types import FloatArray, check_shape
+
+#: (marker, neighbour) of each segment, shoulders first, then each arm outward.
+SEGMENTS: tuple[tuple[int, int], ...] = ((CHAINS[0][0], CHAINS[1][0]),) + tuple(
+    seg for shoulder, elbow, hand in CHAINS for seg in ((shoulder, elbow), (elbow, hand)))
+#: Nominal length of each segment (interface page), body units.
+NOMINAL: FloatArray = np.array([100.0, 75.0, 75.0, 75.0, 75.0])
+NOMINAL.setflags(write=False)
+#: Measurements kept per segment for the median.
+HISTORY = 300
+#: Reprojection error (px) below which a triangulated segment is measured.
+MEASURE_PX = 3.0
+#: A measurement more than this fraction off the current length is not taken.
+MEASURE_TOLERANCE = 0.25
+
+
+class SegmentLengths:
+    """Each segment's length: the median of recent good measurements.
+
+    Args:
+        history: measurements kept per segment.
+    """
+
+    def __init__(self, history: int = HISTORY) -> None:
+        self._seen: list[deque[float]] = [deque(maxlen=history) for _ in SEGMENTS]
+
+    @property
+    def lengths(self) -> FloatArray:
+        """``(5,) float`` current lengths, :data:`SEGMENTS` order."""
+        return np.array([np.median(s) if len(s) >= 10 else n for s, n in zip(self._seen, NOMINAL)])
+
+    def update(self, position: npt.ArrayLike, error: npt.ArrayLike) -> None:
+        """Take the segments of frames whose both ends triangulated well.
+
+        Args:
+            position : (n, 6, 3) float, triangulated markers, nan = missing.
+            error : (n, 6) float, their reprojection errors, px.
+        """
+        x, e = np.asarray(position, dtype=np.float64), np.asarray(error, dtype=np.float64)
+        check_shape(x, (None, 6, 3), "position")
+        check_shape(e, (x.shape[0], 6), "error")
+        current = self.lengths
+        for s, (a, b) in enumerate(SEGMENTS):
+            d = np.linalg.norm(x[:, a] - x[:, b], axis=1)
+            with np.errstate(invalid="ignore"):
+                ok = (e[:, a] < MEASURE_PX) & (e[:, b] < MEASURE_PX) & (np.abs(d / current[s] - 1) < MEASURE_TOLERANCE)
+            self._seen[s].extend(d[ok].tolist())
+
+
+def rays(params: npt.ArrayLike, image: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Each camera's centre and the unit rays through image points.
+
+    Args:
+        params : (c, 11) float, DLT parameters.
+        image : (c, m, 2) float pixel points.
+
+    Returns:
+        centres : (c, 3) float.
+        directions : (c, m, 3) float unit vectors (nan where the point is nan).
+    """
+    pm = projection_matrices(params)
+    m, p4 = pm[:, :, :3], pm[:, :, 3]
+    minv = np.linalg.inv(m)
+    centres = -np.einsum("cij,cj->ci", minv, p4)
+    im = np.asarray(image, dtype=np.float64)
+    h = np.concatenate([im, np.ones(im.shape[:-1] + (1,))], axis=-1)
+    # P (C + t d) = t (x, y, 1): t is the point's eq. 6-7 denominator, positive
+    # in front of the camera (p12 = 1 at the body origin, which it sees).
+    d = np.einsum("cij,cmj->cmi", minv, h)
+    return centres, d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def on_sphere(origin: FloatArray, direction: FloatArray, centre: FloatArray, radius: float,
+              near: FloatArray) -> FloatArray:
+    """Where a ray meets a sphere: the crossing nearer to ``near``.
+
+    Args:
+        origin : (3,) float ray origin.
+        direction : (3,) float unit ray direction.
+        centre : (3,) float sphere centre.
+        radius: sphere radius.
+        near : (3,) float, the point choosing between the two crossings
+            (nan: the one nearer the camera).
+
+    Returns:
+        (3,) float; the ray's point nearest the sphere where it misses.
+    """
+    oc = origin - centre
+    b = float(direction @ oc)
+    disc = b * b - (float(oc @ oc) - radius * radius)
+    if disc <= 0.0:
+        return origin - b * direction
+    roots = -b + np.array([-1.0, 1.0]) * np.sqrt(disc)
+    roots = roots[roots > 0.0]
+    if roots.size == 0:
+        return origin - b * direction
+    points = origin + roots[:, None] * direction
+    if np.all(np.isfinite(near)):
+        return points[np.argmin(np.linalg.norm(points - near, axis=1))]
+    return points[0]
+
+
+def place_single_view(
+    params: npt.ArrayLike,
+    image: npt.ArrayLike,
+    position: npt.ArrayLike,
+    lengths: npt.ArrayLike,
+    previous: npt.ArrayLike,
+) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+    """Place the markers of one frame that only one camera sees.
+
+    Markers are placed outward along each chain (shoulders, elbows, hands),
+    so a hand can hang on an elbow that was itself placed.
+
+    Args:
+        params : (c, 11) float, DLT parameters.
+        image : (c, 6, 2) float, tracked points, nan = lost.
+        position : (6, 3) float, triangulated markers, nan = not triangulated.
+        lengths : (5,) float, :data:`SEGMENTS` lengths.
+        previous : (6, 3) float, each marker's last position (nan = unknown).
+
+    Returns:
+        position : (6, 3) float, completed.
+        placed : (6,) bool, the markers placed here.
+    """
+    im = np.asarray(image, dtype=np.float64)
+    x = np.array(position, dtype=np.float64)
+    prev = np.asarray(previous, dtype=np.float64)
+    check_shape(im, (None, 6, 2), "image")
+    check_shape(x, (6, 3), "position")
+    check_shape(prev, (6, 3), "previous")
+    seen = np.isfinite(im[..., 0])  # (c, 6)
+    todo = ~np.isfinite(x[:, 0]) & (seen.sum(axis=0) == 1)
+    placed = np.zeros(6, bool)
+    if not todo.any():
+        return x, placed
+    centres, dirs = rays(params, im)
+    for s, (anchor, m) in enumerate(SEGMENTS):
+        for marker, other in ((m, anchor), (anchor, m)) if s == 0 else ((m, anchor),):
+            if todo[marker] and not placed[marker] and np.isfinite(x[other]).all():
+                c = int(np.flatnonzero(seen[:, marker])[0])
+                x[marker] = on_sphere(centres[c], dirs[c, marker], x[other], float(lengths[s]), prev[marker])
+                placed[marker] = True
+    return x, placed
