@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from typing import TYPE_CHECKING
 
 
 from .calibration.file import load_calibration, save_calibration
@@ -13,10 +14,13 @@ from .markers import load_colours
 from .motion import MotionWriter
 from .pipeline import Pipeline, calibrate_session, run_source
 from .progress import Progress
-from .sources import SourceError, VideoPair, parse_spec
+from .sources import FrameSource, SourceError, open_pair, parse_spec
+
+if TYPE_CHECKING:
+    from .protocol.sender import VmcStream
 
 
-def _check_frames(pair: VideoPair, frames: list[int], what: str) -> None:
+def _check_frames(pair: FrameSource, frames: list[int], what: str) -> None:
     if pair.n_frames is not None:
         beyond = [f for f in frames if f >= pair.n_frames]
         if beyond:
@@ -30,11 +34,11 @@ def run_calibrate(args: argparse.Namespace) -> int:
     colours = load_colours(args.colors)
     out = _output_path(args.out, "calibration")
     specs = [parse_spec(args.left), parse_spec(args.right)]
-    with VideoPair(specs) as probe:
+    with open_pair(specs) as probe:
         _check_frames(probe, args.pose_frames, "pose frame")
         if args.motion:
             _check_frames(probe, [args.motion[0], args.motion[1] - 1], "motion frame")
-    with VideoPair(specs, start=args.pose_frames[0]) as pair:
+    with open_pair(specs, start=args.pose_frames[0]) as pair:
         with Progress("calibrate", args.pose_frames[-1] - args.pose_frames[0] + 1) as progress:
             calib = calibrate_session(pair, colours, args.pose_frames, particles=args.particles,
                                       sigma=args.sigma, seed=args.seed, progress=progress)
@@ -45,17 +49,37 @@ def run_calibrate(args: argparse.Namespace) -> int:
     return 0
 
 
+def open_vmc(args: argparse.Namespace, *, always: bool) -> "VmcStream | None":
+    """The VMC stream the command line asks for (``--vmc``, ``--preset`` and the sender options).
+
+    Args:
+        args: parsed ``process`` or ``demo`` arguments.
+        always: stream even without ``--vmc``/``--preset`` (the demo), to 127.0.0.1 at the preset's port.
+
+    Raises:
+        ArmcapError: a bad destination, preset, setting or avatar file.
+    """
+    from .protocol.avatar import load_avatar
+    from .protocol.bones import STANDARD_OFFSETS
+    from .protocol.presets import get_preset
+    from .protocol.sender import open_stream, parse_destination
+    if not (always or args.vmc or args.preset):
+        return None
+    preset = get_preset(args.preset or "default").with_options(
+        ok_form=args.ok_form, root=args.root, rate=args.rate, keepalive=args.keepalive, mirror=args.mirror)
+    destinations = [parse_destination(d) for d in args.vmc] if args.vmc else [("127.0.0.1", preset.port)]
+    offsets = load_avatar(args.avatar).offsets if args.avatar else STANDARD_OFFSETS
+    return open_stream(destinations, preset, offsets)
+
+
 def run_process(args: argparse.Namespace) -> int:
     """``armcap process``: a motion file (and optionally a VMC stream) from two videos."""
     colours = load_colours(args.colors)
     calib = load_calibration(args.calibration)
     out = _output_path(args.out, "motion file")
-    sender = None
-    if args.vmc:
-        from .protocol.sender import VmcSender, parse_destination
-        sender = VmcSender([parse_destination(args.vmc)])
+    sender = open_vmc(args, always=False)
     try:
-        with VideoPair([parse_spec(args.left), parse_spec(args.right)]) as pair:
+        with open_pair([parse_spec(args.left), parse_spec(args.right)]) as pair:
             pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
             pipeline.check_size(pair.size)
             with Progress("process", pair.n_frames) as progress, MotionWriter(out) as writer:
@@ -93,7 +117,8 @@ def run_demo(args: argparse.Namespace) -> int:
             print("armcap demo: no display found, running headless (as --no-gui)", file=sys.stderr)
         else:
             print("armcap demo: the preview window is not in this version, running headless", file=sys.stderr)
-    return run_headless(args)
+    with open_vmc(args, always=True) as stream:
+        return run_headless(args, stream)
 
 
 def run_app() -> int:

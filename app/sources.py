@@ -10,12 +10,15 @@ from __future__ import annotations
 import os
 import queue
 import threading
-from typing import Iterator, Protocol, Sequence
+from typing import TYPE_CHECKING, Iterator, Protocol, Sequence
 
 import cv2
 
 from .errors import ArmcapError
 from .types import Image
+
+if TYPE_CHECKING:
+    from .live import LivePair
 
 
 class SourceError(ArmcapError):
@@ -44,6 +47,29 @@ def _describe(spec: str | int) -> str:
 def parse_spec(text: str) -> str | int:
     """A command-line video argument: a camera index (``"0"``) or a file path."""
     return int(text) if text.isdigit() else text
+
+
+def open_pair(specs: Sequence[str | int], start: int = 0) -> "VideoPair | LivePair":
+    """The source for two command-line video arguments.
+
+    Two files give a frame-aligned :class:`VideoPair`; a camera index among
+    them gives a live :class:`armcap.live.LivePair` (a file beside a camera
+    plays at its frame rate), of which the first ``start`` pairs are skipped.
+
+    Raises:
+        SourceError: a file or camera cannot be opened ("camera 0 could not be opened").
+    """
+    if not any(isinstance(s, int) for s in specs):
+        return VideoPair(specs, start=start)
+    from .live import open_live
+    pair = open_live(specs)
+    try:
+        for _ in range(start):
+            pair.read()
+    except BaseException:
+        pair.close()
+        raise
+    return pair
 
 
 class _Reader(threading.Thread):
