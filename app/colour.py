@@ -143,6 +143,22 @@ class ColourModel:
             np.array([[self.luma_weight**2, 1.0, 1.0]], np.float32),
         )
 
+    def lit(self, gain: npt.ArrayLike) -> "ColourModel":
+        """The same markers under other light: each colour's channels scaled.
+
+        Args:
+            gain : (3,) float, BGR gains (1 = the light the colours were taken in).
+
+        Returns:
+            a model of the colours ``gain`` times as bright per channel
+            (clipped to 8 bits), with the same weights and groups.
+        """
+        g = np.asarray(gain, dtype=np.float64)
+        if g.shape != (3,) or not np.all(g > 0):
+            raise ValueError(f"gain must be 3 positive values, got {g}")
+        rgb = np.clip(np.round(self.rgb * g[::-1]), 0, 255).astype(int)
+        return ColourModel(dict(zip(MARKERS, map(tuple, rgb))), self.value_weight, self.luma_weight)
+
     def shared_pairs(self) -> list[tuple[int, int]]:
         """Pairs ``(i, j)``, ``i < j``, of markers that share a colour."""
         n = len(self.group)
@@ -317,14 +333,19 @@ class SlotDistance:
     whole 8-bit values, as they come from ``cvtColor`` of an 8-bit colour.
 
     Args:
-        model: the colour model.
+        model: the colour model, or one per slot (e.g. each camera's, lit by
+            its own light).
         markers: ``(K,) int`` the marker of each slot.
         n: pixels per slot.
     """
 
-    def __init__(self, model: ColourModel, markers: npt.ArrayLike, n: int) -> None:
+    def __init__(self, model: ColourModel | Sequence[ColourModel], markers: npt.ArrayLike, n: int) -> None:
         mk = np.asarray(markers, dtype=np.intp)
-        ref = np.rint(model.reference[mk]).astype(np.uint8)  # (K, 6)
+        models = [model] * mk.size if isinstance(model, ColourModel) else list(model)
+        if len(models) != mk.size:
+            raise ValueError(f"need one model per slot ({mk.size}), got {len(models)}")
+        ref = np.rint([m.reference[k] for m, k in zip(models, mk)]).astype(np.uint8).reshape(mk.size, 6)
+        model = models[0]
         self.n = int(n)
         self._hsv = np.ascontiguousarray(np.broadcast_to(ref[:, None, :3], (mk.size, n, 3)))
         self._ycc = np.ascontiguousarray(np.broadcast_to(ref[:, None, 3:], (mk.size, n, 3)))

@@ -24,6 +24,10 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    of one colour on one spot: the one whose last position was farther
    from it is lost.
 
+Each frame starts by measuring every camera's exposure and white balance
+on the still background (:mod:`armcap.lighting`); when they have drifted, that
+camera's colour model is lit anew, so the references follow the light.
+
 Confidence is the fraction of particles of high likelihood divided by
 ``CONFIDENT_FRACTION`` (the fraction a healthy filter on a fully visible
 marker keeps), clipped to [0, 1].
@@ -43,6 +47,8 @@ import numpy.typing as npt
 
 from .colour import LUMA_WEIGHT, VALUE_WEIGHT, ColourModel, SlotDistance
 from .detect import TrackingError, detect_tpose, find_blobs
+from .lighting import TOLERANCE as LIGHT_TOLERANCE
+from .lighting import LightingGain
 from .markers import MARKERS
 from .particle import ParticleBank
 from .refine import BlobRefiner
@@ -108,6 +114,8 @@ class Tracker:
             skipped.
         value_weight: weight of the V term of eq. 2 (see :mod:`armcap.colour`).
         luma_weight: weight of the Y term of eq. 2.
+        follow_light: re-light the colour model as each camera's exposure
+            and white balance drift (:mod:`armcap.lighting`).
 
     Raises:
         ValueError: on bad sizes or colours.
@@ -127,6 +135,7 @@ class Tracker:
         recover_distance: float = RECOVER_DISTANCE,
         value_weight: float = VALUE_WEIGHT,
         luma_weight: float = LUMA_WEIGHT,
+        follow_light: bool = True,
     ) -> None:
         if n_cameras < 1 or particles < 1 or not sigma > 0:
             raise ValueError(f"need n_cameras, particles >= 1 and sigma > 0, got {n_cameras}, {particles}, {sigma}")
@@ -150,8 +159,9 @@ class Tracker:
         self.last: FloatArray = np.full((k, 2), np.nan)  # last good estimate per filter
         self.points: FloatArray = np.full((k, 2), np.nan)
         self.confidence: FloatArray = np.zeros(k)
-        self._distance = SlotDistance(self.model, self.marker_of, self.n_particles)  # eq. 2, hot path
-        self._refiner = BlobRefiner(self.model)
+        self.follow_light = bool(follow_light)
+        self.light: LightingGain | None = None
+        self._light_models(np.ones((self.n_cameras, 3)))
         self.frame = 0
         self.lost_for = np.zeros(k, np.intp)  # frames each filter has been lost
         self._blob_cache: dict[tuple, tuple[FloatArray, FloatArray]] = {}
@@ -191,6 +201,23 @@ class Tracker:
         m = k * self.n_particles
         self._pix = np.empty((1, m, 3), np.uint8)
         self._clutter = self._find_clutter(imgs, found)
+        self.light = LightingGain(imgs)
+        self._light_models(self.light.gain.copy())
+
+    def _light_models(self, gains: FloatArray) -> None:
+        """Each camera's colour model (and what is built on it) lit by its gain."""
+        self._lit_by = gains
+        self.models = [self.model if np.all(g == 1.0) else self.model.lit(g) for g in gains]
+        self._distance = SlotDistance([self.models[k // N_MARKERS] for k in self._all],
+                                      self.marker_of, self.n_particles)  # eq. 2, hot path
+        self._refiners = [BlobRefiner(m) for m in self.models]
+
+    def _follow_light(self, imgs: list[Image]) -> None:
+        """Re-light the colour models where a camera's exposure or white balance drifted."""
+        assert self.light is not None
+        gains = self.light.measure(imgs)
+        if np.any(np.abs(gains - self._lit_by) > LIGHT_TOLERANCE):
+            self._light_models(gains.copy())
 
     def _find_clutter(self, imgs: list[Image], found: FloatArray) -> dict[tuple[int, int], tuple[FloatArray, FloatArray]]:
         """Blobs of a marker colour in the T-pose images that are no marker.
@@ -277,6 +304,8 @@ class Tracker:
         imgs = self._check(images)
         self.frame += 1
         self._blob_cache.clear()
+        if self.follow_light:
+            self._follow_light(imgs)
         bank.predict()
         d2 = self._sq_distance(imgs, None)
         good = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
@@ -305,7 +334,7 @@ class Tracker:
         """Move every live estimate to its blob's centroid (:mod:`armcap.refine`)."""
         for c, img in enumerate(imgs):
             sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
-            self.points[sl], _ = self._refiner.refine(img, self.points[sl], self.marker_of[sl])
+            self.points[sl], _ = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl])
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""
@@ -348,7 +377,7 @@ class Tracker:
         """:func:`find_blobs`, once per frame for each camera, colour and region."""
         key = (camera, int(self.model.group[marker]), roi, step)
         if key not in self._blob_cache:
-            self._blob_cache[key] = find_blobs(img, self.model, marker, roi=roi, step=step,
+            self._blob_cache[key] = find_blobs(img, self.models[camera], marker, roi=roi, step=step,
                                                threshold=self.recover_distance)
         return self._blob_cache[key]
 

@@ -157,3 +157,14 @@ def test_shared_pairs_of_the_reference_colours():
 
     pairs = ColourModel(REFERENCE_COLOURS).shared_pairs()
     assert pairs == [(INDEX["right_elbow"], INDEX["left_shoulder"]), (INDEX["right_shoulder"], INDEX["left_elbow"])]
+
+
+def test_a_lit_model_scales_the_colours_and_keeps_the_groups() -> None:
+    model = ColourModel(COLOURS)
+    same = model.lit([1.0, 1.0, 1.0])
+    np.testing.assert_array_equal(same.reference, model.reference)
+    dim = model.lit([0.5, 0.5, 0.5])
+    np.testing.assert_array_equal(dim.rgb, np.round(model.rgb * 0.5))
+    np.testing.assert_array_equal(dim.group, model.group)
+    with pytest.raises(ValueError):
+        model.lit([1.0, 0.0, 1.0])

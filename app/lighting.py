@@ -1,0 +1,82 @@
+"""Exposure and white-balance drift, measured on the still background and undone.
+
+A webcam's auto exposure and auto white balance rescale every pixel's
+channels as the light changes (a lamp switched on, a cloud, the performer
+filling more of the view). To the colour model of eq. 2 that looks like the
+markers changing colour, and a fixed reference loses them. The cameras
+stand still, so the room behind the performer is a colour chart that is
+always there: a sparse grid of its pixels is kept from the T-pose frames,
+and each frame's per-channel gain is the median, over the grid, of the
+current value divided by the kept one. The median ignores the grid points
+the performer covers (fewer than half of them at a desk). The tracker lights
+its colour model by the gain (:meth:`armcap.colour.ColourModel.lit`), so every
+stage (particles, recovery, blob refinement) looks for the markers' colours
+as this frame's light shows them.
+
+A marker-coloured object cannot pull the model: it is one patch of the grid
+at most, and the gain is the same for every marker.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import numpy as np
+
+from .types import FloatArray, Image
+
+#: Grid of background samples, columns x rows.
+GRID = (32, 24)
+#: Samples darker or brighter than these (8-bit) say little about a gain.
+DARKEST, BRIGHTEST = 24, 235
+#: Each frame's measured gain is blended in with this weight (noise vs lag).
+FOLLOW = 0.5
+#: The model is lit anew when a gain moves this far from the one it was lit by.
+TOLERANCE = 0.02
+#: Fewer usable samples than this and the gain is kept.
+MIN_SAMPLES = 40
+
+
+class LightingGain:
+    """Per-camera, per-channel gain of the light against the T-pose frames.
+
+    Args:
+        references: one ``(h, w, 3) uint8`` BGR image per camera (the T-pose).
+        grid: background samples, columns x rows.
+
+    Attributes:
+        gain : (c, 3) float, the current BGR gains (1 = the T-pose light).
+    """
+
+    def __init__(self, references: Sequence[Image], grid: tuple[int, int] = GRID) -> None:
+        self._samples: list[tuple[np.ndarray, np.ndarray]] = []
+        self._reference: list[FloatArray] = []
+        for img in references:
+            h, w = img.shape[:2]
+            xs = ((np.arange(grid[0]) + 0.5) * w / grid[0]).astype(np.intp)
+            ys = ((np.arange(grid[1]) + 0.5) * h / grid[1]).astype(np.intp)
+            yy, xx = np.meshgrid(ys, xs, indexing="ij")
+            self._samples.append((yy.ravel(), xx.ravel()))
+            self._reference.append(img[yy.ravel(), xx.ravel()].astype(np.float64))
+        self.gain: FloatArray = np.ones((len(self._reference), 3))
+
+    def measure(self, images: Sequence[Image]) -> FloatArray:
+        """This frame's gain of each camera, blended into :attr:`gain`.
+
+        Args:
+            images: one ``(h, w, 3) uint8`` BGR image per camera.
+
+        Returns:
+            (c, 3) float, the updated :attr:`gain`.
+        """
+        for c, img in enumerate(images):
+            yy, xx = self._samples[c]
+            now = img[yy, xx].astype(np.float64)
+            ref = self._reference[c]
+            ok = (ref > DARKEST) & (ref < BRIGHTEST) & (now > DARKEST / 2) & (now < 255)
+            ok = ok.all(axis=1)
+            if np.count_nonzero(ok) < MIN_SAMPLES:
+                continue
+            measured = np.exp(np.median(np.log(now[ok] / ref[ok]), axis=0))
+            self.gain[c] += FOLLOW * (measured - self.gain[c])
+        return self.gain
