@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 import cv2
 import numpy as np
@@ -70,9 +70,11 @@ class Renderer:
         room: a function (w, h) -> BGR room image for a canvas of that size.
         desk: the desk, or None.
         step: ray spacing in pixels (2 for a quarter-resolution ID pass).
+        props: static solids in the room (world metres), drawn once into the static scene.
     """
 
-    def __init__(self, camera: SimCamera, room: Callable[[int, int], Image] | None, desk: Desk | None, step: int = 1) -> None:
+    def __init__(self, camera: SimCamera, room: Callable[[int, int], Image] | None, desk: Desk | None, step: int = 1,
+                 props: Sequence[Primitive] = ()) -> None:
         self.camera = camera
         w, h = camera.size
         K, dist = camera.K, camera.dist
@@ -102,6 +104,16 @@ class Renderer:
             np.zeros(self.rays.shape[:2] + (3,), np.uint8)
         if desk is not None:
             self._add_desk(desk)
+        if props:
+            self._add_props(list(props))
+
+    def _add_props(self, props: list[Primitive]) -> None:
+        """Draw static solids (shaded, z-buffered) into the static depth and colour."""
+        lay = self.layer(props)
+        canvas = self.compose(lay, self.palette([p.colour for p in props]))
+        drawn = lay.pid >= 0
+        self.background[drawn] = canvas[drawn]
+        self.depth0 = lay.z
 
     def _add_desk(self, desk: Desk) -> None:
         """Put the desk top into the static depth and colour, with a wood-like grain."""
@@ -264,17 +276,20 @@ class Renderer:
         ids = np.where(lay.pid >= 0, table[np.maximum(lay.pid, 0)], np.int8(BACKGROUND))
         return ids.astype(np.int8), lay.area
 
-    def finish(self, canvas: Image, noise: Image | None = None) -> Image:
-        """Distort a canvas into the camera image and add noise.
+    def finish(self, canvas: Image, noise: Image | None = None, gains: FloatArray | None = None) -> Image:
+        """Distort a canvas into the camera image, scale it by a lighting change and add noise.
 
         Args:
             canvas : (H, W, 3) uint8 from :meth:`compose` (step 1).
             noise : (h, w, 3) uint8 noise biased by 8 (value 8 = no change), or None.
+            gains : (3,) float on (blue, green, red) (exposure and white balance), or None.
 
         Returns:
             (h, w, 3) uint8 BGR.
         """
         img = cv2.remap(canvas, self.map1, self.map2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        if gains is not None:
+            img = cv2.transform(img, np.diag(np.asarray(gains, np.float64)))
         if noise is not None:
             img = cv2.subtract(cv2.add(img, noise), 8)
         return img

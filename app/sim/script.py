@@ -21,7 +21,9 @@ from typing import Callable
 import numpy as np
 
 from ..errors import ArmcapError
+from ..markers import MARKERS, REFERENCE_COLOURS, parse_colour
 from ..types import FloatArray
+from .body import Performer, Primitive
 from .timeline import Track, TrackBuilder, Tremor
 
 
@@ -40,6 +42,8 @@ POSES = np.array([
 ])
 #: Seconds from the start to the end of pose 4's hold.
 POSES_END = 4 * HOLD + 3 * MOVE
+#: Gain per unit of colour temperature shift on (blue, green, red): +1 is a warm lamp, -1 cold daylight.
+WARM = np.array([-0.15, 0.0, 0.15])
 
 
 @dataclass
@@ -52,12 +56,25 @@ class Context:
         end: the session length, seconds; add keyframes until at least this.
         holds: (start, end, elbow angle, (right, left)) of each still hold
             the scenario declares, seconds and degrees.
+        performer: the session's proportions (for :func:`armcap.sim.reach.reach`).
+        colours: marker name -> (r, g, b) as the cameras see them.
+        torso: a track of (pitch, yaw, roll) degrees and (x, y, z) metres
+            added to the random sway, at zero until the end of pose 4.
+        lighting: a track of (exposure gain, colour temperature shift) applied
+            to the whole image (see :data:`WARM`), (1, 0) until the end of pose 4.
+        props: static solids in the room (world metres), e.g. a marker-coloured mug.
     """
 
     rng: np.random.Generator
     arms: tuple[TrackBuilder, TrackBuilder]
     end: float
     holds: list[tuple[float, float, float, tuple[bool, bool]]] = field(default_factory=list)
+    performer: Performer = field(default_factory=Performer)
+    colours: dict[str, tuple[int, int, int]] = field(
+        default_factory=lambda: {m: parse_colour(REFERENCE_COLOURS[m], m) for m in MARKERS})
+    torso: TrackBuilder = field(default_factory=lambda: TrackBuilder(np.zeros(6)).hold(POSES_END))
+    lighting: TrackBuilder = field(default_factory=lambda: TrackBuilder(np.array([1.0, 0.0])).hold(POSES_END))
+    props: list[Primitive] = field(default_factory=list)
 
 
 ScenarioFn = Callable[[Context], None]
@@ -98,6 +115,9 @@ class Script:
         tremor: angle noise of (az, el, twist) of both arms (6 channels).
         pose_holds : (4, 2) float, start and end second of each pose's hold.
         holds: the scenario's declared still holds (see :class:`Context`).
+        torso: the scenario's torso motion, added to ``sway``.
+        lighting: (exposure gain, colour temperature shift) over time.
+        props: static solids in the room, world metres.
     """
 
     duration: float
@@ -106,6 +126,9 @@ class Script:
     tremor: Tremor
     pose_holds: FloatArray
     holds: list[tuple[float, float, float, tuple[bool, bool]]]
+    torso: Track | None = None
+    lighting: Track | None = None
+    props: list[Primitive] = field(default_factory=list)
 
     def arm_states(self, t: FloatArray) -> FloatArray:
         """Arm states at times ``t`` : (n,) -> (n, 2, 4) degrees, tremor included (not on flex)."""
@@ -115,8 +138,16 @@ class Script:
         return out
 
     def sway_at(self, t: FloatArray) -> FloatArray:
-        """Torso sway at times ``t`` : (n,) -> (n, 6)."""
-        return self.sway.at(t)
+        """Torso sway at times ``t`` : (n,) -> (n, 6), the scenario's torso motion included."""
+        out = self.sway.at(t)
+        return out if self.torso is None else out + self.torso.at(t)
+
+    def gains(self, t: FloatArray) -> FloatArray | None:
+        """Image gains on (blue, green, red) at times ``t`` : (n,) -> (n, 3), or None without a lighting change."""
+        if self.lighting is None:
+            return None
+        light = self.lighting.at(t)
+        return light[:, :1] * (1.0 + light[:, 1:2] * WARM[None])
 
 
 def _pose_states(rng: np.random.Generator, jitter: float) -> FloatArray:
@@ -138,7 +169,8 @@ def _sway_track(rng: np.random.Generator, start: float, end: float, scale: float
 
 
 def build_script(name: str, seconds: float | None, rng: np.random.Generator, pose_jitter: float = 3.0,
-                 sway: float = 1.0, fps: float = 30.0) -> Script:
+                 sway: float = 1.0, fps: float = 30.0, performer: Performer | None = None,
+                 colours: dict[str, tuple[int, int, int]] | None = None) -> Script:
     """The script of scenario ``name``.
 
     Args:
@@ -148,6 +180,8 @@ def build_script(name: str, seconds: float | None, rng: np.random.Generator, pos
         pose_jitter: how far (degrees, at most 5) each held pose is off the ideal.
         sway: torso sway scale (1 = a few mm and degrees; 0 = none).
         fps: the frame rate, to check the length.
+        performer: the proportions scenarios aim the hands with (nominal by default).
+        colours: marker name -> (r, g, b), for marker-coloured props (the reference colours by default).
 
     Raises:
         SimError: for an unknown scenario, a length too short for the
@@ -178,10 +212,15 @@ def build_script(name: str, seconds: float | None, rng: np.random.Generator, pos
         right.hold(HOLD)
         left.hold(HOLD)
     ctx = Context(rng, (right, left), duration)
+    if performer is not None:
+        ctx.performer = performer
+    if colours is not None:
+        ctx.colours = dict(colours)
     spec.fn(ctx)
     for arm in ctx.arms:
         if arm.now < duration:
             arm.hold(duration - arm.now)
+    torso, lighting = ctx.torso.build(), ctx.lighting.build()
     return Script(
         duration=duration,
         arms=(right.build(), left.build()),
@@ -189,4 +228,7 @@ def build_script(name: str, seconds: float | None, rng: np.random.Generator, pos
         tremor=Tremor(rng, 6),
         pose_holds=np.array(holds),
         holds=ctx.holds,
+        torso=torso if np.any(torso.values) else None,
+        lighting=lighting if np.any(lighting.values != lighting.values[0]) else None,
+        props=list(ctx.props),
     )

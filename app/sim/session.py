@@ -31,7 +31,7 @@ FPS = 30.0
 #: Exposure as a fraction of the frame time (motion blur length), noise pool margin.
 EXPOSURE, NOISE_MARGIN = 0.5, 24
 #: Blur: one sub-frame per this many pixels of streak, at most this many.
-BLUR_PX, BLUR_MAX = 5.0, 5
+BLUR_PX, BLUR_MAX = 5.0, 8
 #: The torso (not the arms) is drawn at its sway rounded to these steps (degrees, metres), so that
 #: one render of it serves many frames; the markers are always exact.
 SWAY_QUANTUM = np.array([0.05, 0.05, 0.05, 0.0003, 0.0003, 0.0003])
@@ -98,7 +98,8 @@ class Session:
         seeds = np.random.SeedSequence(self.seed).spawn(6)
         rng = [np.random.default_rng(s) for s in seeds]
         self.performer = Performer.random(rng[0], proportion)
-        self.script = build_script(scenario, seconds, rng[1], pose_jitter, sway, self.fps)
+        self.script = build_script(scenario, seconds, rng[1], pose_jitter, sway, self.fps, self.performer,
+                                   dict(zip(MARKERS, rgb)))
         self.n_frames = int(round(self.script.duration * self.fps))
         self.cameras: list[SimCamera] = place_cameras(rng[2])
         self.size = self.cameras[0].size
@@ -127,6 +128,9 @@ class Session:
         self._noise = [np.clip(np.round(noise_rng.normal(8.0, noise, (h + NOISE_MARGIN, w + NOISE_MARGIN, 3))), 0, 16)
                        .astype(np.uint8) if noise > 0 else None for _ in self.cameras]
         self._subframes = self._blur_plan() if blur else np.ones(self.n_frames, int)
+        gains = self.script.gains(times)
+        #: (n, 3) float gains on (blue, green, red) of each frame, or None (the lighting never changes).
+        self.gains = None if gains is None else gains
         prims = primitives(self.performer, self._skeleton[0], self._rgb)
         self._n_torso = len(torso_primitives(self.performer, self._skeleton[0]))
         self._palette = Renderer.palette([p.colour for p in prims])
@@ -140,7 +144,8 @@ class Session:
     def _renderers(self) -> list[Renderer]:
         """The two cameras' renderers, built on first use (so truth-only sessions are cheap)."""
         if self._renderers_ is None:
-            self._renderers_ = [Renderer(cam, lambda w, h, s=s: room(np.random.default_rng(s), (w, h)), self._desk)
+            self._renderers_ = [Renderer(cam, lambda w, h, s=s: room(np.random.default_rng(s), (w, h)), self._desk,
+                                         props=self.script.props)
                                 for cam, s in zip(self.cameras, self._room_seeds)]
         return self._renderers_
 
@@ -148,7 +153,8 @@ class Session:
     def _id_renderers(self) -> list[Renderer]:
         """Half-resolution ID-only renderers for :meth:`frame_visibility`, built on first use."""
         if self._id_renderers_ is None:
-            self._id_renderers_ = [Renderer(cam, None, self._desk, step=2) for cam in self.cameras]
+            self._id_renderers_ = [Renderer(cam, None, self._desk, step=2, props=self.script.props)
+                                   for cam in self.cameras]
         return self._id_renderers_
 
     def _blur_plan(self) -> np.ndarray:
@@ -182,8 +188,10 @@ class Session:
     def render(self, i: int) -> list[Image]:
         """The two camera images of frame ``i``: [left, right], each (h, w, 3) uint8 BGR.
 
-        Fast motion is blurred by averaging 2-5 sub-frame renders over the
-        exposure (half a frame, centred on the frame's time).
+        Fast motion is blurred by averaging sub-frame renders over the
+        exposure (half a frame, centred on the frame's time): one per
+        :data:`BLUR_PX` pixels of the fastest marker's streak, 2 to
+        :data:`BLUR_MAX`. A scenario's lighting change scales the whole image.
 
         Raises:
             IndexError: when ``i`` is not a frame of the session.
@@ -207,7 +215,7 @@ class Session:
             if noise is not None:
                 oy, ox = offsets[c]
                 noise = noise[oy:oy + self.size[1], ox:ox + self.size[0]]
-            return renderer.finish(canvas, noise)
+            return renderer.finish(canvas, noise, None if self.gains is None else self.gains[i])
 
         self._renderers  # build them here, not in two threads at once
         if self.threads:
