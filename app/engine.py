@@ -1,0 +1,494 @@
+"""The live engine: source -> tracking -> triangulation -> arm rotations -> VMC, off the GUI thread.
+
+Two threads: a reader pulls frame pairs from the source (paced at the
+source's frame rate for files and the simulator, as they come for cameras)
+and an engine thread tracks, solves and sends each pair. The UI never waits
+on either: it polls :meth:`Engine.latest` (the newest images, result and
+particles) and :meth:`Engine.stats` from a timer. Qt-free.
+
+A source that fails (a camera unplugged, a file gone) is closed, reported in
+:attr:`EngineStats.error` and opened again every ``reopen_delay`` seconds
+until it works; a file or the simulator that ends starts over when ``loop``.
+Every (re)opened source is a new *generation*: tracking restarts from a
+T-pose on it (sec. 3.1), as the markers may be anywhere by then.
+
+Without a calibration the engine only tracks (the calibration wizard).
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable, Mapping, Sequence
+
+import numpy as np
+
+from .calibration.file import Calibration
+from .detect import TrackingError
+from .errors import ArmcapError
+from .markers import MARKERS, RGB
+from .pipeline import REST_POSE, FrameResult, Pipeline
+from .sources import FrameSource
+from .tracker import Tracker, TrackState
+from .types import FloatArray, Image
+
+#: Seconds between two T-pose searches while waiting for one.
+TPOSE_RETRY = 0.2
+#: Seconds with every marker lost in every camera after which tracking restarts from a T-pose.
+LOST_RESTART = 2.0
+#: Latencies kept for the median and 99th percentile.
+LATENCY_WINDOW = 600
+
+
+class EngineError(ArmcapError):
+    """An engine that cannot run as asked (e.g. started twice, bad arguments)."""
+
+
+@dataclass
+class Snapshot:
+    """The newest processed frame pair, for drawing.
+
+    Attributes:
+        seq: increases by one per processed pair (the UI redraws when it changes).
+        generation: which opening of the source the frame came from.
+        frame: index of the frame within its generation.
+        arrival: ``time.perf_counter()`` when the pair arrived from the source.
+        images: one ``(h, w, 3) uint8`` BGR image per camera.
+        state: the tracker's output, None while waiting for a T-pose.
+        result: the solved frame (positions, bones, particles), None while waiting.
+        particles : (c, 6, n, 2) float or None.
+    """
+
+    seq: int
+    generation: int
+    frame: int
+    arrival: float
+    images: list[Image]
+    state: TrackState | None = None
+    result: FrameResult | None = None
+    particles: FloatArray | None = None
+
+
+@dataclass
+class EngineStats:
+    """What the engine is doing, for the tray tooltip and the preview.
+
+    Attributes:
+        running: the threads are up.
+        sending: VMC bundles are being sent.
+        status: one short line ("tracking", "waiting for a T-pose", ...).
+        error: the last source or tracking problem, None when all is well.
+        fps: frame pairs processed per second over the last second.
+        tracked: markers with a 3D position (calibrated) or seen by every camera (not).
+        latency_ms: median ms from a pair's arrival to its bundle sent (or processed).
+        latency_p99_ms: 99th percentile of the same.
+        frames: pairs processed; sent: bundles sent; dropped: pairs skipped to keep up.
+        reopens: times the source was opened again after failing or ending.
+        source_status: the source's own status line, when it has one (live cameras).
+        destinations: where VMC goes, ``"host:port"``.
+    """
+
+    running: bool = False
+    sending: bool = False
+    status: str = "stopped"
+    error: str | None = None
+    fps: float = 0.0
+    tracked: int = 0
+    latency_ms: float = float("nan")
+    latency_p99_ms: float = float("nan")
+    frames: int = 0
+    sent: int = 0
+    dropped: int = 0
+    reopens: int = 0
+    source_status: str | None = None
+    destinations: list[str] = field(default_factory=list)
+
+
+@dataclass
+class _Item:
+    generation: int
+    frame: int
+    arrival: float
+    images: list[Image]
+
+
+def _source_status(source: FrameSource | None) -> str | None:
+    status = getattr(source, "status", None)
+    if status is None:
+        return None
+    try:
+        value = status() if callable(status) else status
+    except Exception:  # a status line must never stop the engine
+        return None
+    return None if value is None else str(value)
+
+
+class Engine:
+    """Runs a source through tracking (and, with a calibration, solving and VMC).
+
+    Args:
+        open_source: called (in the reader thread) to open the source, again
+            after every failure or end; raises ArmcapError or OSError when it cannot.
+        colours: marker name -> sRGB colour.
+        calibration: the cameras' calibration, or None to track only.
+        destinations: VMC ``(host, port)`` pairs.
+        particles, sigma, seed: the trackers' settings (see :class:`armcap.tracker.Tracker`).
+        realtime: pace a finite source at its frame rate (default: finite sources are paced).
+        loop: start a finite source over when it ends (otherwise the engine stops there).
+        reopen_delay: seconds between attempts to open a failed source.
+        history: frames of tracked points kept for :meth:`recent`.
+
+    Raises:
+        EngineError: on bad arguments.
+    """
+
+    def __init__(
+        self,
+        open_source: Callable[[], FrameSource],
+        colours: Mapping[str, RGB | str],
+        calibration: Calibration | None = None,
+        *,
+        destinations: Sequence[tuple[str, int]] = (),
+        particles: int = 1500,
+        sigma: float = 30.0,
+        seed: int = 0,
+        realtime: bool | None = None,
+        loop: bool = True,
+        reopen_delay: float = 0.5,
+        history: int = 90,
+    ) -> None:
+        if not callable(open_source):
+            raise EngineError("open_source must be a callable that opens the frame source")
+        if set(colours) != set(MARKERS):
+            raise EngineError(f"colours must name the six markers, got {sorted(colours)}")
+        if particles < 1 or not sigma > 0 or reopen_delay < 0 or history < 1:
+            raise EngineError("need particles >= 1, sigma > 0, reopen_delay >= 0 and history >= 1")
+        self.open_source = open_source
+        self.colours = dict(colours)
+        self.calibration = calibration
+        self.particles, self.sigma, self.seed = int(particles), float(sigma), int(seed)
+        self.realtime, self.loop, self.reopen_delay = realtime, bool(loop), float(reopen_delay)
+        self._destinations = [tuple(d) for d in destinations]
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._threads: list[threading.Thread] = []
+        self._queue: queue.Queue[_Item | None] = queue.Queue(maxsize=2)
+        self._latest: Snapshot | None = None
+        self._stats = EngineStats(destinations=[f"{h}:{p}" for h, p in self._destinations])
+        self._latencies: deque[float] = deque(maxlen=LATENCY_WINDOW)
+        self._done_times: deque[float] = deque(maxlen=240)
+        self._history: deque[tuple[int, FloatArray, FloatArray]] = deque(maxlen=int(history))
+        self._history_generation = -1
+        self._sending = False
+        self._sender_dirty = True
+        self._restart = False
+        self.size: tuple[int, int] | None = None
+        self.fps: float | None = None
+
+    # -- control (any thread) ----------------------------------------------------
+
+    @property
+    def running(self) -> bool:
+        return any(t.is_alive() for t in self._threads)
+
+    def start(self) -> None:
+        """Start the reader and engine threads (does nothing when running)."""
+        if self.running:
+            return
+        self._stop.clear()
+        self._queue = queue.Queue(maxsize=2)
+        with self._lock:
+            self._stats.running, self._stats.status, self._stats.error = True, "opening the cameras", None
+        self._threads = [threading.Thread(target=self._read_loop, name="armcap-reader", daemon=True),
+                         threading.Thread(target=self._work_loop, name="armcap-engine", daemon=True)]
+        for t in self._threads:
+            t.start()
+
+    def stop(self, timeout: float = 3.0) -> None:
+        """Stop both threads and close the source and the VMC socket."""
+        self._stop.set()
+        for t in self._threads:
+            t.join(timeout)
+        self._threads = []
+        with self._lock:
+            self._stats.running, self._stats.sending, self._stats.status = False, False, "stopped"
+            self._stats.fps = 0.0
+
+    @property
+    def sending(self) -> bool:
+        return self._sending
+
+    def set_sending(self, on: bool) -> None:
+        """Send (or stop sending) a VMC bundle per processed frame; needs a calibration."""
+        if on and self.calibration is None:
+            raise EngineError("cannot stream VMC before the cameras are calibrated")
+        self._sending = bool(on)
+
+    def set_destinations(self, destinations: Sequence[tuple[str, int]]) -> None:
+        """Where VMC goes from the next frame on."""
+        with self._lock:
+            self._destinations = [tuple(d) for d in destinations]
+            self._stats.destinations = [f"{h}:{p}" for h, p in self._destinations]
+            self._sender_dirty = True
+
+    def restart_tracking(self) -> None:
+        """Search for a T-pose again from the next frame on."""
+        self._restart = True
+
+    def latest(self) -> Snapshot | None:
+        """The newest processed frame pair (or None before the first)."""
+        with self._lock:
+            return self._latest
+
+    def stats(self) -> EngineStats:
+        """A copy of the current statistics."""
+        with self._lock:
+            s = self._stats
+            out = EngineStats(**{k: getattr(s, k) for k in s.__dataclass_fields__})
+            out.destinations = list(s.destinations)
+        out.sending = self._sending and out.running
+        return out
+
+    def recent(self, n: int) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        """The last ``n`` tracked frames of the current tracking run.
+
+        Returns:
+            frames : (k,) int, points : (k, c, 6, 2) float, confidence : (k, c, 6) float,
+            with k <= n (fewer when tracking started less than n frames ago).
+        """
+        with self._lock:
+            items = list(self._history)[-n:] if n > 0 else []
+        if not items:
+            return np.zeros(0, int), np.zeros((0, 2, len(MARKERS), 2)), np.zeros((0, 2, len(MARKERS)))
+        return (np.array([i[0] for i in items]), np.stack([i[1] for i in items]), np.stack([i[2] for i in items]))
+
+    def __enter__(self) -> "Engine":
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.stop()
+
+    # -- reader thread -------------------------------------------------------------
+
+    def _set(self, **values: object) -> None:
+        with self._lock:
+            for k, v in values.items():
+                setattr(self._stats, k, v)
+
+    def _put(self, item: _Item, live: bool) -> None:
+        while not self._stop.is_set():
+            try:
+                self._queue.put(item, timeout=0.1)
+                return
+            except queue.Full:
+                if live:  # a camera does not wait: drop the oldest pair
+                    try:
+                        self._queue.get_nowait()
+                        with self._lock:
+                            self._stats.dropped += 1
+                    except queue.Empty:
+                        pass
+
+    def _read_loop(self) -> None:
+        source: FrameSource | None = None
+        generation, opened_before = -1, False
+        frame, t0, period = 0, 0.0, 0.0
+        try:
+            while not self._stop.is_set():
+                if source is None:
+                    try:
+                        source = self.open_source()
+                    except (ArmcapError, OSError) as exc:
+                        self._set(error=str(exc), status="cannot open the cameras, retrying")
+                        self._stop.wait(self.reopen_delay)
+                        continue
+                    generation += 1
+                    if opened_before:
+                        with self._lock:
+                            self._stats.reopens += 1
+                    opened_before = True
+                    self.size, self.fps = tuple(source.size), float(source.fps)  # type: ignore[assignment]
+                    paced = source.n_frames is not None if self.realtime is None else self.realtime
+                    period = 1.0 / source.fps if paced and source.fps > 0 else 0.0
+                    frame, t0 = 0, time.perf_counter()
+                try:
+                    images = source.read()
+                except (ArmcapError, OSError) as exc:
+                    self._set(error=f"{exc}; reopening", status="source lost, reopening")
+                    source.close()
+                    source = None
+                    self._stop.wait(self.reopen_delay)
+                    continue
+                if images is None:
+                    source.close()
+                    source = None
+                    if not self.loop:
+                        self._set(status="the video ended")
+                        break
+                    continue
+                if period:
+                    delay = t0 + frame * period - time.perf_counter()
+                    if delay > 0:
+                        self._stop.wait(delay)
+                    elif delay < -0.25:  # fell behind: do not rush to catch up
+                        t0 = time.perf_counter() - frame * period
+                live = getattr(source, "n_frames", None) is None
+                status = _source_status(source)
+                if status is not None:
+                    self._set(source_status=status)
+                self._put(_Item(generation, frame, time.perf_counter(), list(images)), live)
+                frame += 1
+        finally:
+            if source is not None:
+                source.close()
+            if not self._stop.is_set():
+                self._put_end()
+
+    def _put_end(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self._queue.put(None, timeout=0.1)
+                return
+            except queue.Full:
+                continue
+
+    # -- engine thread ---------------------------------------------------------------
+
+    def _new_tracking(self) -> Pipeline | Tracker:
+        if self.calibration is not None:
+            pipeline = Pipeline(self.colours, self.calibration, particles=self.particles, sigma=self.sigma,
+                                seed=self.seed)
+            if self.size is not None:
+                pipeline.check_size(self.size)
+            return pipeline
+        return Tracker(self.colours, n_cameras=2, particles=self.particles, sigma=self.sigma, seed=self.seed)
+
+    def _work_loop(self) -> None:
+        sender = None
+        worker: Pipeline | Tracker | None = None
+        generation, started, last_try, lost_since = -1, False, -np.inf, None
+        seq = 0
+        try:
+            while not self._stop.is_set():
+                try:
+                    item = self._queue.get(timeout=0.1)
+                except queue.Empty:
+                    continue
+                if item is None:
+                    break
+                if item.generation != generation or self._restart:
+                    generation, started, last_try, self._restart = item.generation, False, -np.inf, False
+                    try:
+                        worker = self._new_tracking()
+                    except ArmcapError as exc:
+                        self._set(error=str(exc), status="calibration does not fit these cameras")
+                        worker = None
+                if worker is None:
+                    continue
+                seq += 1
+                snap = Snapshot(seq, item.generation, item.frame, item.arrival, item.images)
+                now = time.perf_counter()
+                if not started:
+                    if now - last_try < TPOSE_RETRY:
+                        self._publish(snap)
+                        continue
+                    last_try = now
+                    try:
+                        worker.start(item.images)
+                    except TrackingError as exc:
+                        self._set(status="waiting for a T-pose", error=str(exc))
+                        self._publish(snap)
+                        continue
+                    except ValueError as exc:
+                        self._set(status="the cameras' images cannot be tracked", error=str(exc))
+                        self._publish(snap)
+                        continue
+                    started, lost_since = True, None
+                    with self._lock:
+                        self._history.clear()
+                    self._set(status="tracking", error=None)
+                state, result = self._process(worker, item)
+                snap.state, snap.result = state, result
+                snap.particles = result.particles if result is not None else worker.particles  # type: ignore[union-attr]
+                sent = False
+                if result is not None and self._sending:
+                    sender = self._sender(sender)
+                    if sender is not None:
+                        sender.send(result.bones, result.time)  # type: ignore[attr-defined]
+                        sent = True
+                done = time.perf_counter()
+                if state.lost.all():
+                    lost_since = done if lost_since is None else lost_since
+                    if done - lost_since > LOST_RESTART:
+                        started = False
+                        self._set(status="all markers lost: waiting for a T-pose")
+                else:
+                    lost_since = None
+                tracked = result.tracked if result is not None else int((~state.lost).all(axis=0).sum())
+                with self._lock:
+                    self._latencies.append(done - item.arrival)
+                    self._done_times.append(done)
+                    self._history.append((item.frame, state.points.copy(), state.confidence.copy()))
+                    s = self._stats
+                    s.frames += 1
+                    s.sent += int(sent)
+                    s.tracked = tracked
+                    recent = [t for t in self._done_times if t > done - 1.0]
+                    s.fps = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 1 and recent[-1] > recent[0] else 0.0
+                    lat = np.asarray(self._latencies) * 1000.0
+                    s.latency_ms = float(np.median(lat))
+                    s.latency_p99_ms = float(np.percentile(lat, 99))
+                self._publish(snap)
+        except Exception as exc:  # the thread must report, not vanish
+            self._set(status="stopped by an error", error=f"{type(exc).__name__}: {exc}")
+            raise
+        finally:
+            if sender is not None:
+                sender.close()
+            with self._lock:
+                self._stats.running = False
+                if self._stats.status not in ("the video ended", "stopped by an error"):
+                    self._stats.status = "stopped"
+
+    def _process(self, worker: Pipeline | Tracker, item: _Item) -> tuple[TrackState, FrameResult | None]:
+        if isinstance(worker, Pipeline):
+            state = worker.track(item.images)
+            t = item.frame / (self.fps or 30.0)
+            result = worker.solve([state], [item.frame], [t])[0]
+            result.particles = worker.tracker.particles
+            return state, result
+        return worker.update(item.images), None
+
+    def _sender(self, sender: object) -> object:
+        from .protocol.sender import VmcSender
+        with self._lock:
+            dirty, dests = self._sender_dirty, list(self._destinations)
+            self._sender_dirty = False
+        if dirty or sender is None:
+            if sender is not None:
+                sender.close()  # type: ignore[attr-defined]
+            if not dests:
+                self._set(error="no VMC destination set")
+                return None
+            try:
+                return VmcSender(dests)  # type: ignore[arg-type]
+            except ArmcapError as exc:
+                self._set(error=str(exc))
+                return None
+        return sender
+
+    def _publish(self, snap: Snapshot) -> None:
+        with self._lock:
+            self._latest = snap
+
+
+def rest_result(frame: int = 0) -> FrameResult:
+    """A frame with nothing tracked and the arms at rest (what the preview shows before tracking)."""
+    c = 2
+    return FrameResult(frame=frame, time=0.0, image=np.full((c, len(MARKERS), 2), np.nan),
+                       position=np.full((len(MARKERS), 3), np.nan), confidence=np.zeros(len(MARKERS)),
+                       bones={k: v.copy() for k, v in REST_POSE.items()})

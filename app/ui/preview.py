@@ -1,0 +1,133 @@
+"""The preview window: both camera views with the tracking, the avatar, fps and latency.
+
+It only draws: a QTimer polls the engine's newest snapshot (~60 Hz) and
+redraws when it changed. :attr:`PreviewWindow.shown_fps` is how many new
+frames per second it actually drew.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+
+from PySide6.QtCore import QTimer
+from PySide6.QtWidgets import QHBoxLayout, QLabel, QVBoxLayout, QWidget
+
+from ..engine import Engine, EngineStats, Snapshot
+from .avatar import Avatar
+from .avatar_view import AvatarView
+from .views import CameraView
+
+#: Milliseconds between two polls of the engine.
+POLL_MS = 15
+
+
+def stats_line(stats: EngineStats, shown_fps: float | None = None) -> str:
+    """One line of what the engine does, for the preview and the tray tooltip."""
+    parts = [stats.status]
+    if stats.running:
+        parts.append(f"{stats.fps:.0f} fps")
+        if shown_fps is not None:
+            parts.append(f"preview {shown_fps:.0f} fps")
+        parts.append(f"{stats.tracked}/6 markers")
+        if stats.latency_ms == stats.latency_ms:  # not nan
+            parts.append(f"latency {stats.latency_ms:.0f} ms (p99 {stats.latency_p99_ms:.0f})")
+        if stats.dropped:
+            parts.append(f"{stats.dropped} dropped")
+        if stats.reopens:
+            parts.append(f"reopened {stats.reopens}x")
+    parts.append(("VMC → " + ", ".join(stats.destinations)) if stats.sending and stats.destinations else "not streaming")
+    if stats.source_status:
+        parts.append(stats.source_status)
+    line = " · ".join(parts)
+    return f"{line}\n⚠ {stats.error}" if stats.error else line
+
+
+class PreviewWindow(QWidget):
+    """Two camera views above the avatar, fed by an :class:`Engine`.
+
+    Args:
+        engine: the running (or later started) engine to show.
+        avatar: the model to move (the built-in humanoid by default).
+    """
+
+    def __init__(self, engine: Engine, avatar: Avatar | None = None, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle("armcap preview")
+        self.engine = engine
+        self.left, self.right = CameraView("left camera"), CameraView("right camera")
+        for view in (self.left, self.right):
+            view.set_colours(engine.colours)
+        self.avatar_view = AvatarView(avatar)
+        self.status = QLabel("starting …")
+        self.status.setWordWrap(True)
+        cams = QHBoxLayout()
+        cams.addWidget(self.left)
+        cams.addWidget(self.right)
+        bottom = QHBoxLayout()
+        bottom.addWidget(self.avatar_view, 1)
+        layout = QVBoxLayout(self)
+        layout.addLayout(cams, 3)
+        layout.addLayout(bottom, 3)
+        layout.addWidget(self.status)
+        self.resize(1000, 760)
+        self._seq = -1
+        self._shown: deque[float] = deque(maxlen=120)
+        self.frames_drawn = 0
+        self.timer = QTimer(self)
+        self.timer.setInterval(POLL_MS)
+        self.timer.timeout.connect(self.poll)
+        self.timer.start()
+
+    def set_engine(self, engine: Engine) -> None:
+        """Show another engine (after a profile or calibration change)."""
+        self.engine = engine
+        self._seq = -1
+        for view in (self.left, self.right):
+            view.set_colours(engine.colours)
+
+    @property
+    def shown_fps(self) -> float:
+        """New frames drawn per second over the last second."""
+        now = time.perf_counter()
+        recent = [t for t in self._shown if t > now - 1.0]
+        return (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 1 and recent[-1] > recent[0] else 0.0
+
+    def poll(self) -> None:
+        """Redraw when the engine has a new frame; refresh the status line."""
+        snap = self.engine.latest()
+        if snap is not None and snap.seq != self._seq:
+            self._seq = snap.seq
+            self.show_snapshot(snap)
+            self._shown.append(time.perf_counter())
+            self.frames_drawn += 1
+        self.status.setText(stats_line(self.engine.stats(), self.shown_fps))
+
+    def show_snapshot(self, snap: Snapshot) -> None:
+        """Draw one snapshot in the views and pose the avatar."""
+        state = snap.state
+        for c, view in enumerate((self.left, self.right)):
+            if c >= len(snap.images):
+                view.set_frame(None)
+                continue
+            if state is None:
+                view.message = "waiting for a T-pose"
+                view.set_frame(snap.images[c])
+                continue
+            view.message = ""
+            parts = snap.particles[c] if snap.particles is not None else None
+            view.set_frame(snap.images[c], state.points[c], state.confidence[c], parts)
+        if snap.result is not None:
+            self.avatar_view.set_bones(snap.result.bones)
+            self.avatar_view.caption = f"{snap.result.tracked}/6 markers in 3D"
+        # Paint now rather than at the next event-loop turn, so shown_fps is what is drawn.
+        for w in (self.left, self.right, self.avatar_view):
+            w.repaint()
+
+    def closeEvent(self, event) -> None:  # noqa: N802 (Qt)
+        self.timer.stop()
+        super().closeEvent(event)
+
+    def showEvent(self, event) -> None:  # noqa: N802 (Qt)
+        self.timer.start()
+        super().showEvent(event)
