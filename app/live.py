@@ -182,6 +182,9 @@ class LiveStatus:
         ]
         return "; ".join(parts)
 
+    def __str__(self) -> str:
+        return self.summary()
+
 
 @dataclass
 class FramePair:
@@ -404,6 +407,7 @@ class LivePair:
             raise ValueError(f"a live pair needs two cameras, got {len(cameras)}")
         if any(c.is_simulator for c in cameras):
             raise ValueError("the simulator is not a camera: use armcap.sources.SimulatorSource")
+        self.cameras: list[CameraConfig] = list(cameras)
         self.opener = opener
         self.timeout = float(timeout)
         self.retry = float(retry)
@@ -530,8 +534,11 @@ class LivePair:
                 self.pairer.push(cam.slot, t, frame)
                 self._lock.notify_all()
         with self._lock:
+            cap, cam.capture = cam.capture, None
             cam.state = CameraState.CLOSED
             self._lock.notify_all()
+        if cap is not None:
+            cap.release()  # here, not from close(): a capture must not be released mid-grab
 
     # -- reading -------------------------------------------------------------------------
 
@@ -605,10 +612,14 @@ class LivePair:
             self._closed = True
             self._lock.notify_all()
         self._stopping.set()
+        alive = []
         for thread in self._threads:
             thread.join(timeout=3.0)
+            if thread.is_alive():  # stuck in a driver's grab(): it releases its capture when that returns
+                alive.append(thread)
         self._threads = []
-        self._release()
+        if not alive:
+            self._release()
 
     def __enter__(self) -> "LivePair":
         return self

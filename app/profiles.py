@@ -112,12 +112,12 @@ class VmcSettings:
 
 @dataclass
 class SmoothingSettings:
-    """Smoothing of the solved motion (a one-euro filter's parameters).
+    """Smoothing of the 3D markers: :class:`armcap.smoothing.OneEuroFilter`'s parameters.
 
     Attributes:
         enabled: smooth at all.
         min_cutoff: cut-off frequency at rest, Hz (lower: smoother, more lag when slow).
-        beta: how fast the cut-off rises with speed (higher: less lag when fast).
+        beta: how fast the cut-off rises with speed, 1 / body units (higher: less lag when fast).
     """
 
     enabled: bool = True
@@ -177,6 +177,13 @@ class Profile:
     @property
     def has_calibration(self) -> bool:
         return self.calibration_file.is_file()
+
+    def pipeline_options(self) -> dict[str, Any]:
+        """Keyword arguments of :class:`armcap.pipeline.Pipeline` from this profile:
+        ``particles``, ``sigma`` and ``smoothing`` (``(min_cutoff, beta)`` or None)."""
+        sm = self.smoothing
+        return {"particles": self.particles.particles, "sigma": self.particles.sigma,
+                "smoothing": (sm.min_cutoff, sm.beta) if sm.enabled else None}
 
     def load_calibration(self) -> "Calibration | None":
         """This profile's calibration, or None before one was saved.

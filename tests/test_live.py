@@ -316,3 +316,38 @@ def test_cli_on_cameras_that_are_not_there(tmp_path, command):
     assert result.stderr.strip().splitlines() == ["armcap: error: camera 0 could not be opened"], result.stderr
     assert result.stdout == ""
     assert not out.exists() and not list(tmp_path.glob(".out*"))
+
+
+def test_live_pair_feeds_the_pipeline(tmp_path):
+    """Simulated camera views played live (paced, looping) through run_source until closed from another thread."""
+    import threading
+
+    from armcap.calibration.file import make_calibration
+    from armcap.pipeline import Pipeline, run_source
+    from armcap.sim import Session
+
+    session = Session("slow", 10.0, 2)
+    paths = [tmp_path / "left.avi", tmp_path / "right.avi"]
+    writers = [cv2.VideoWriter(str(p), cv2.VideoWriter_fourcc(*"MJPG"), 30.0, tuple(session.size)) for p in paths]
+    for i in range(8):  # the performer stands in the T-pose: a short loop is a still camera view
+        for writer, image in zip(writers, session.render(i)):
+            writer.write(image)
+    for writer in writers:
+        writer.release()
+    session.close()
+    dlts = [np.asarray(cam["P_body"]) for cam in session.info()["cameras"]]
+    calib = make_calibration([(p / p[2, 3]).ravel()[:11] for p in dlts], [tuple(session.size)] * 2, [0.5] * 2, [18] * 2)
+    live = LivePair([CameraConfig(str(p)) for p in paths], timeout=5.0)
+    pipeline = Pipeline(session.colours, calib, particles=300)
+    pipeline.check_size(live.size)
+    stopper = threading.Timer(2.5, live.close)
+    stopper.start()
+    try:
+        stats = run_source(live, pipeline)
+    finally:
+        stopper.cancel()
+        live.close()
+    assert stats.frames >= 5
+    assert stats.triangulated_fraction > 0.8
+    status = live.status()
+    assert status.pairs == stats.frames and all(cam.reopens >= 1 for cam in status.cameras)  # the loop reopened

@@ -94,6 +94,8 @@ def test_calibration_lives_in_the_profile_folder(config):
     calib = make_calibration(np.arange(1.0, 23.0).reshape(2, 11), [(640, 480)] * 2, [0.4, 0.6], [18, 17])
     path = profile.save_calibration(calib)
     assert path == config / "profiles" / "Desk" / "calibration.json"
+    assert profile.pipeline_options() == {"particles": 800, "sigma": 25.0, "smoothing": None}
+    assert Profile("x").pipeline_options()["smoothing"] == (1.0, 0.05)
     again = load_profile("Desk").load_calibration()
     assert [c.rms_px for c in again.cameras] == [0.4, 0.6]
 
