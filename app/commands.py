@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 from .calibration.file import load_calibration, save_calibration
 from .cli import UsageError, _output_path
+from .live import stop_on_interrupt
 from .markers import load_colours
 from .motion import MotionWriter
 from .pipeline import Pipeline, calibrate_session, run_source
@@ -82,7 +83,8 @@ def run_process(args: argparse.Namespace) -> int:
         with open_pair([parse_spec(args.left), parse_spec(args.right)]) as pair:
             pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
             pipeline.check_size(pair.size)
-            with Progress("process", pair.n_frames) as progress, MotionWriter(out) as writer:
+            with Progress("process", pair.n_frames) as progress, MotionWriter(out) as writer, \
+                    stop_on_interrupt(pair):  # live cameras: Ctrl-C ends the recording, keeping it
                 stats = run_source(pair, pipeline, writer=writer, sender=sender,
                                    realtime=args.realtime, progress=progress)
     finally:

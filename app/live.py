@@ -18,14 +18,16 @@ until it comes back; nothing has to be restarted. While a camera is gone,
 
 from __future__ import annotations
 
+import contextlib
 import enum
 import os
+import signal
 import sys
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Callable, Sequence
+from typing import Callable, Iterator, Sequence
 
 import cv2
 
@@ -565,7 +567,7 @@ class LivePair:
                 left = deadline - time.monotonic()
                 if left <= 0:
                     break
-                self._lock.wait(left)
+                self._lock.wait(min(left, 0.1))  # 0.1 s slices: stop() may come from a signal handler
             now = time.monotonic()
             lost = [c for c in self._cams if c.state is not CameraState.OPEN]
             stalled = [c for c in self._cams if c.last_frame is None or now - c.last_frame > wait]
@@ -606,6 +608,15 @@ class LivePair:
 
     # -- closing -------------------------------------------------------------------------
 
+    def stop(self) -> None:
+        """End the stream without waiting: ``read()`` returns None from now on (within 0.1 s).
+
+        Safe to call from a signal handler (it takes no lock); :meth:`close`
+        still releases the cameras.
+        """
+        self._closed = True
+        self._stopping.set()
+
     def close(self) -> None:
         """Stop the readers and release the cameras; a blocked ``read()`` returns None."""
         with self._lock:
@@ -636,6 +647,34 @@ def open_live(specs: Sequence[CameraSpec | CameraConfig], opener: Opener = open_
     """
     configs = [s if isinstance(s, CameraConfig) else CameraConfig(source=s) for s in specs]
     return LivePair(configs, opener, **kwargs)  # type: ignore[arg-type]
+
+
+@contextlib.contextmanager
+def stop_on_interrupt(source: object) -> Iterator[None]:
+    """While in the block, Ctrl-C (SIGINT) ends a live source's stream instead of the program.
+
+    The first Ctrl-C calls ``source.stop()``: ``read()`` returns None, so a
+    run over the source ends as at the end of a video and keeps what it
+    made; a second one interrupts as usual. Does nothing for a source
+    without ``stop`` or outside the main thread.
+    """
+    stop = getattr(source, "stop", None)
+    if stop is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pressed = []
+
+    def handler(signum: int, frame: object) -> None:
+        if pressed:
+            signal.default_int_handler(signum, frame)
+        pressed.append(signum)
+        stop()
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 @dataclass(frozen=True)
@@ -705,5 +744,5 @@ def list_cameras(limit: int = 8, backend: int = cv2.CAP_ANY) -> list[CameraInfo]
 
 __all__ = [
     "CameraConfig", "CameraInfo", "CameraLost", "CameraState", "CameraStatus", "FramePair", "FramePairer",
-    "LiveError", "LivePair", "LiveStatus", "list_cameras", "open_camera", "open_live",
+    "LiveError", "LivePair", "LiveStatus", "list_cameras", "open_camera", "open_live", "stop_on_interrupt",
 ]

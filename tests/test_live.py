@@ -14,6 +14,7 @@ import pytest
 
 from armcap.live import (
     CameraConfig, CameraLost, CameraState, FramePairer, LiveError, LivePair, list_cameras, open_camera,
+    stop_on_interrupt,
 )
 from armcap.sources import SourceError, open_pair
 
@@ -351,3 +352,22 @@ def test_live_pair_feeds_the_pipeline(tmp_path):
     assert stats.triangulated_fraction > 0.8
     status = live.status()
     assert status.pairs == stats.frames and all(cam.reopens >= 1 for cam in status.cameras)  # the loop reopened
+
+
+def test_ctrl_c_ends_a_live_stream_and_keeps_the_run(tmp_path):
+    """A real SIGINT: the first ends the stream (read() -> None), the run returns normally."""
+    import signal
+    import threading
+
+    left = write_video(tmp_path / "l.avi", 300)
+    right = write_video(tmp_path / "r.avi", 300)
+    got = 0
+    with LivePair([CameraConfig(left), CameraConfig(right)], timeout=10.0) as live:
+        timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+        with stop_on_interrupt(live):
+            timer.start()
+            while live.read() is not None:
+                got += 1
+        timer.join()
+    assert got >= 3
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
