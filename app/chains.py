@@ -5,7 +5,8 @@ A marker seen by one camera lies on that camera's ray through its image
 point. Its chain neighbour (the shoulder for an elbow, the elbow for a hand,
 the other shoulder for a shoulder) is at a fixed distance, so the marker is
 where the ray meets the sphere of that radius round the neighbour: of the
-two crossings the one nearer to where the marker was. A ray that misses the
+two crossings the one nearer to where the marker was (a marker whose
+earlier position is not known is not placed). A ray that misses the
 sphere (tracking noise, or a wrong length) gives the ray's point nearest to
 it. This keeps an arm moving while one camera is blocked, instead of
 freezing it.
@@ -145,7 +146,9 @@ def place_single_view(
         image : (c, 6, 2) float, tracked points, nan = lost.
         position : (6, 3) float, triangulated markers, nan = not triangulated.
         lengths : (5,) float, :data:`SEGMENTS` lengths.
-        previous : (6, 3) float, each marker's last position (nan = unknown).
+        previous : (6, 3) float, each marker's last position; it chooses
+            between the ray's two crossings, and a marker without one
+            (nan) is not placed.
 
     Returns:
         position : (6, 3) float, completed.
@@ -158,7 +161,7 @@ def place_single_view(
     check_shape(x, (6, 3), "position")
     check_shape(prev, (6, 3), "previous")
     seen = np.isfinite(im[..., 0])  # (c, 6)
-    todo = ~np.isfinite(x[:, 0]) & (seen.sum(axis=0) == 1)
+    todo = ~np.isfinite(x[:, 0]) & (seen.sum(axis=0) == 1) & np.isfinite(prev).all(axis=1)
     placed = np.zeros(6, bool)
     if not todo.any():
         return x, placed

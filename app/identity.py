@@ -21,7 +21,7 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from .calibration.triangulate import triangulate
+from .calibration.triangulate import project_all, triangulate
 from .markers import CHAINS
 from .types import FloatArray, check_shape
 
@@ -141,3 +141,48 @@ def find_swaps(
                 continue  # neither labelling is where the markers were: not a swap
         swaps.append((0 if cost_c0 <= cost_c1 else 1, i, j))
     return swaps
+
+
+#: A marker whose two views triangulate with a larger RMS reprojection error
+#: (px) has one view on something else.
+REJECT_PX = 12.0
+
+
+def wrong_views(
+    params: FloatArray,
+    points: FloatArray,
+    error: FloatArray,
+    previous: FloatArray,
+    reject_px: float = REJECT_PX,
+) -> npt.NDArray[np.bool_]:
+    """The views that disagree with the other camera and with where the marker was.
+
+    A marker whose two image points do not meet in 3D (reprojection error
+    above ``reject_px``) is followed somewhere else by one camera: a filter
+    that jumped to a same-coloured marker whose twin was hidden, or onto a
+    marker-coloured object. The wrong view is the one farther from the
+    projection of the marker's last 3D position.
+
+    Args:
+        params : (2, 11) float, the two cameras' DLTs.
+        points : (2, 6, 2) float, this frame's tracked points, nan = lost.
+        error : (6,) float, their RMS reprojection errors (nan = not triangulated).
+        previous : (6, 3) float, each marker's last 3D position (nan = unknown).
+        reject_px: the error above which the views disagree.
+
+    Returns:
+        (2, 6) bool, the views to drop.
+
+    Raises:
+        ValueError: on arrays of the wrong shape.
+    """
+    check_shape(points, (2, None, 2), "points")
+    check_shape(previous, (points.shape[1], 3), "previous")
+    wrong = np.zeros(points.shape[:2], bool)
+    with np.errstate(invalid="ignore"):
+        bad = np.flatnonzero((error > reject_px) & np.isfinite(previous).all(axis=1))
+    if bad.size:
+        expected = project_all(params, previous[bad])  # (2, b, 2)
+        miss = np.linalg.norm(points[:, bad] - expected, axis=2)  # (2, b)
+        wrong[np.argmax(miss, axis=0), bad] = True
+    return wrong

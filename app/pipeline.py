@@ -16,24 +16,35 @@ import numpy as np
 
 from .calibration.file import Calibration
 from .calibration.poses import average_pose_points, calibrate_poses
-from .calibration.triangulate import confidence_from_error, triangulate
+from .calibration.triangulate import confidence_from_error, project_all, triangulate
+from .chains import SegmentLengths, place_single_view
 from .errors import ArmcapError
-from .identity import AGREE_PX, find_swaps, fundamental
+from .identity import find_swaps, fundamental, wrong_views
 from .markers import MARKERS, RGB
-from .solve import ARM_BONES, solve_arms_batch
+from .hold import BACK, EASE, HOLD, PoseHold
+from .hold import REST_POSE as _ARM_REST
+from .smoothing import OneEuroFilter
+from .solve import ARM_BONES, ArmSolver
 from .sources import FrameSource, SourceError
 from .tracker import Tracker, TrackState
 from .types import FloatArray, Image
 
 if TYPE_CHECKING:
+    from .calibration.camera import Camera
     from .motion import MotionWriter
-    from .protocol.sender import VmcSender
+    from .protocol.sender import VmcSender, VmcStream
 
 #: Frames triangulated and solved together by an offline run.
 BATCH = 32
 
-#: The rest pose (T-pose) of every streamed bone.
-REST_POSE: dict[str, FloatArray] = {name: np.array([0.0, 0.0, 0.0, 1.0]) for name in ARM_BONES}
+#: A marker is placed from one view only this many frames after both saw it
+#: (its last two-view position decides between the ray's two crossings).
+RECENT = 15
+#: Confidence factor of a marker placed from one view (:mod:`armcap.chains`).
+SINGLE_VIEW_CONFIDENCE = 0.5
+
+#: The rest pose of every streamed arm bone: arms hanging (:data:`armcap.hold.REST_POSE`).
+REST_POSE: dict[str, FloatArray] = {name: _ARM_REST[name].copy() for name in ARM_BONES}
 
 
 class PipelineError(ArmcapError):
@@ -91,6 +102,14 @@ class Pipeline:
         particles: particles per marker per camera.
         sigma: the likelihood's sigma (eq. 3).
         seed: the particle filters' random seed.
+        method: the arm solution, ``"twist"`` or ``"minimal"`` (:mod:`armcap.solve`).
+        shoulders: also solve and stream ``LeftShoulder``/``RightShoulder``.
+        smoothing: ``(min_cutoff Hz, beta)`` of a One Euro filter on the 3D
+            markers (:mod:`armcap.smoothing`), or None (off). The frames'
+            ``position`` is then the filtered one, which the bones follow.
+        hold: seconds a lost bone holds its last rotation (:mod:`armcap.hold`).
+        ease: seconds it then takes to ease to the rest pose.
+        back: seconds a bone that is found again takes to ease back in.
     """
 
     def __init__(
@@ -101,16 +120,27 @@ class Pipeline:
         particles: int = 1500,
         sigma: float = 30.0,
         seed: int = 0,
+        method: str = "twist",
+        shoulders: bool = False,
+        smoothing: tuple[float, float] | None = None,
+        hold: float = HOLD,
+        ease: float = EASE,
+        back: float = BACK,
     ) -> None:
         self.calibration = calibration
         self.params = calibration.params
         self.tracker = Tracker(colours, n_cameras=len(calibration.cameras), particles=particles, sigma=sigma, seed=seed)
         self.timer = StageTimer()
-        self.pose: dict[str, FloatArray] = {k: v.copy() for k, v in REST_POSE.items()}
+        self.solver = ArmSolver(method, shoulders=shoulders)
+        self.smoother = OneEuroFilter(*smoothing) if smoothing is not None else None
+        self.hold = PoseHold(self.solver.bones, hold=hold, ease=ease, back=back)
+        self.pose: dict[str, FloatArray] = {k: v.copy() for k, v in zip(self.hold.bones, self.hold.shown)}
+        self._last_time = -np.inf
         self._pairs = self.tracker.model.shared_pairs()
-        self._pair_markers = np.array(sorted({m for pair in self._pairs for m in pair}), dtype=np.intp)
         self._fundamental = fundamental(*self.params) if len(self.params) == 2 and self._pairs else None
-        self._previous = np.full((len(MARKERS), 3), np.nan)
+        self._previous = np.full((len(MARKERS), 3), np.nan)  # each marker's last two-view 3D position
+        self._age = np.full(len(MARKERS), np.inf)  # frames since then
+        self.lengths = SegmentLengths()
 
     def check_size(self, size: Sequence[int]) -> None:
         """Raise PipelineError unless the calibration is for cameras of ``size``."""
@@ -121,58 +151,109 @@ class Pipeline:
                 )
 
     def start(self, images: Sequence[Image]) -> None:
-        """Find the markers in a T-pose (raises TrackingError when not found)."""
+        """Find the markers in a T-pose (raises TrackingError when not found); the pose state starts over."""
         self.tracker.start(images)
+        self._restart()
+
+    def _restart(self) -> None:
+        self.solver.reset()
+        self.hold.reset()
+        if self.smoother is not None:
+            self.smoother.reset()
+        self._last_time = -np.inf
 
     def track(self, images: Sequence[Image]) -> TrackState:
-        """Track one frame pair (secs. 3.2-3.3), same-coloured markers checked across the cameras."""
-        t0 = time.perf_counter()
+        """Track and triangulate one frame pair (secs. 3.2-3.3, 4.2).
+
+        The views are checked against each other: same-coloured markers
+        swapped in one camera are put back (:func:`find_swaps`), a view that
+        does not meet the other in 3D is dropped (:func:`wrong_views`), a
+        marker one camera sees is placed on its ray at its chain neighbour's
+        distance (:mod:`armcap.chains`), and each lost filter is told where
+        the 3D position puts its marker in its camera (:meth:`Tracker.hint`).
+        """
+        clock = time.perf_counter
+        t0 = clock()
         state = self.tracker.update(images)
+        self.timer.add("track", clock() - t0)
+        t1 = clock()
         if self._fundamental is not None:
-            for camera, i, j in find_swaps(self.params, self._fundamental, state.points, self._previous, self._pairs):
+            for camera, i, j in find_swaps(self.params, self._fundamental, self.calibration.undistort(state.points),
+                                           self._previous, self._pairs):
                 self.tracker.swap(camera, i, j)
                 for arr in (state.points, state.confidence, state.lost):
                     arr[camera, [i, j]] = arr[camera, [j, i]]
-            self._remember(state)
-        self.timer.add("track", time.perf_counter() - t0)
+        self._triangulate(state)
+        self.timer.add("triangulate", clock() - t1)
         self.timer.frames += 1
         return state
 
-    def _remember(self, state: TrackState) -> None:
-        """Keep the last known 3D position of the shared-colour markers (for :func:`find_swaps`)."""
-        ids = self._pair_markers
-        x, err, _ = triangulate(self.params, state.points[:, ids])
-        good = np.isfinite(x[:, 0]) & (err < 2.0 * AGREE_PX)
-        self._previous[ids[good]] = x[good]
+    def _triangulate(self, state: TrackState) -> None:
+        """Fill ``state.position`` and ``state.error``, dropping views that disagree."""
+        points = self.calibration.undistort(state.points)  # pinhole pixels, what self.params project to
+        x, err, _ = triangulate(self.params, points)
+        if len(self.params) == 2:
+            wrong = wrong_views(self.params, points, err, self._previous)
+            if wrong.any():
+                for camera, marker in zip(*np.nonzero(wrong)):
+                    self.tracker.mark_lost(int(camera), int(marker))
+                state.points[wrong], state.confidence[wrong], state.lost[wrong] = np.nan, 0.0, True
+                points[wrong] = np.nan
+                x, err, _ = triangulate(self.params, points)
+            self.lengths.update(x[None], err[None])
+        known = np.isfinite(x[:, 0])
+        self._previous[known] = x[known]
+        self._age = np.where(known, 0, self._age + 1)
+        if len(self.params) == 2:
+            recent = np.where((self._age <= RECENT)[:, None], self._previous, np.nan)
+            x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
+            err[placed] = np.nan
+            expected = self.calibration.distort(project_all(self.params, x))  # (c, 6, 2) tracked pixels
+            self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
+        state.position, state.error = x, err
 
     def solve(self, states: Sequence[TrackState], frames: Sequence[int], times: Sequence[float]) -> list[FrameResult]:
         """Triangulate and solve tracked frames, all at once (eqs. 11-19).
 
-        Frames are independent here but for the held pose: a bone that cannot
-        be solved in a frame keeps its last good rotation, in frame order.
-        Batching many frames costs little more than one.
+        Frames are solved in order: the elbows' hinge carries over near-straight
+        arms, the optional smoothing runs on frame times, and a bone that
+        cannot be solved holds, then eases to rest (:class:`armcap.hold.PoseHold`).
+        Times must increase from call to call; times that go back start the
+        pose state over (as :meth:`start` does). Batching many frames costs
+        little more than one.
         """
         clock = time.perf_counter
         t0 = clock()
+        for s in states:
+            if s.position is None:
+                self._triangulate(s)
         image = np.stack([s.points for s in states])  # (n, c, 6, 2)
-        n, c = image.shape[:2]
-        flat, error, _ = triangulate(self.params, image.transpose(1, 0, 2, 3).reshape(c, n * len(MARKERS), 2))
-        position = flat.reshape(n, len(MARKERS), 3)
-        error = error.reshape(n, len(MARKERS))
+        n = image.shape[0]
+        position = np.stack([s.position for s in states])  # type: ignore[misc]  # (n, 6, 3)
+        error = np.stack([s.error for s in states])  # type: ignore[misc]  # (n, 6)
         track_conf = np.stack([s.confidence for s in states])  # (n, c, 6)
         seen = np.isfinite(image[..., 0])
         mean_conf = np.where(seen, track_conf, 0.0).sum(axis=1) / np.maximum(seen.sum(axis=1), 1)
-        confidence = np.where(np.isfinite(position[..., 0]), mean_conf * confidence_from_error(error), 0.0)
+        # Two views: the reprojection error says how well they agree; one view: half as sure.
+        geometry = np.where(np.isfinite(error), confidence_from_error(error), SINGLE_VIEW_CONFIDENCE)
+        confidence = np.where(np.isfinite(position[..., 0]), mean_conf * geometry, 0.0)
         t1 = clock()
-        quats = solve_arms_batch(position)  # (n, 4, 4) in ARM_BONES order
+        t = np.asarray(times, dtype=np.float64)
+        if np.any(np.diff(t) <= 0) or not np.isfinite(t).all():
+            raise PipelineError("frame times must be finite and increase")
+        if n and t[0] <= self._last_time:
+            self._restart()
+        if self.smoother is not None:
+            position = self.smoother.filter(t, position)
+        shown = self.hold.apply(t, self.solver.solve(position))  # (n, k, 4) in solver.bones order
         results = []
         for i in range(n):
-            for b, name in enumerate(ARM_BONES):
-                if np.all(np.isfinite(quats[i, b])):
-                    self.pose[name] = quats[i, b]
+            self.pose = {name: shown[i, b].copy() for b, name in enumerate(self.hold.bones)}
             results.append(FrameResult(frame=int(frames[i]), time=float(times[i]), image=image[i],
                                        position=position[i], confidence=confidence[i],
                                        bones={k: v.copy() for k, v in self.pose.items()}))
+        if n:
+            self._last_time = float(t[-1])
         self.timer.add("triangulate", t1 - t0)
         self.timer.add("solve", clock() - t1)
         return results
@@ -206,7 +287,7 @@ def run_source(
     pipeline: Pipeline,
     *,
     writer: "MotionWriter | None" = None,
-    sender: "VmcSender | None" = None,
+    sender: "VmcSender | VmcStream | None" = None,
     realtime: bool = False,
     progress: Callable[[int], None] | None = None,
 ) -> RunStats:
@@ -255,7 +336,7 @@ def run_source(
                 if realtime and (delay := start + result.time - clock()) > 0:
                     time.sleep(delay)
                 t0 = clock()
-                sender.send(result.bones, result.time)
+                sender.send(result.bones, result.time, tracking=result.tracked == len(MARKERS))
                 timer.add("send", clock() - t0)
         done += len(results)
         if progress is not None:
@@ -334,15 +415,55 @@ def calibrate_session(
     seed: int = 0,
     window: int = 5,
     progress: Callable[[int, int], None] | None = None,
+    motion: tuple[int, int] | None = None,
+    refine: bool = True,
+    intrinsics: "Sequence[Camera | None] | None" = None,
 ) -> Calibration:
-    """Pose calibration (section 4.1) from a source positioned at the T-pose frame.
+    """Pose calibration (section 4.1), refined with the free motion after it, from a source at the T-pose frame.
+
+    Args:
+        motion: the frames ``[start, end)`` of free arm motion (0-based, of
+            the whole video); default every frame after the last pose's window.
+        refine: refine with the motion (:func:`armcap.calibration.wand.refine_calibration`);
+            without it, or when the video ends within the poses' frames
+            (and ``motion`` is not given), the result is the pose-only DLT.
+        intrinsics: per camera, known intrinsics (ChArUco) or None.
 
     Raises:
         TrackingError: no T-pose at the first pose frame.
-        CalibrationError: the poses give a degenerate calibration.
+        CalibrationError: the poses give a degenerate calibration, or the
+            motion too little to refine with.
     """
+    from .calibration.wand import refine_calibration
+
     tracker = Tracker(colours, n_cameras=2, particles=particles, sigma=sigma, seed=seed)
-    track, conf = collect_pose_points(source, tracker, pose_frames, window, progress)
-    relative = np.asarray(pose_frames) - int(pose_frames[0])
+    first = int(pose_frames[0])
+    n_frames = getattr(source, "n_frames", None)
+    total = (motion[1] if motion else n_frames if refine and n_frames else int(pose_frames[-1]) + window + 1) - first
+
+    def report(done: int, _total: int) -> None:
+        if progress is not None:
+            progress(done, max(total, done))
+
+    track, conf = collect_pose_points(source, tracker, pose_frames, window, report)
+    relative = np.asarray(pose_frames) - first
     image_points = average_pose_points(track, conf, relative, window=window)
-    return calibrate_poses(image_points, source.size, shared=tracker.model.shared_pairs())
+    shared = tracker.model.shared_pairs()
+    calib = calibrate_poses(image_points, source.size, shared=shared)
+    if not refine:
+        return calib
+    start, end = motion if motion else (int(pose_frames[-1]) + window + 1, None)
+    points, confs = list(track), list(conf)
+    while end is None or first + len(points) < end:
+        frames = source.read()
+        if frames is None:
+            break
+        state = tracker.update(frames)
+        points.append(state.points.copy())
+        confs.append(state.confidence.copy())
+        report(len(points), total)
+    lo, hi = max(start - first, 0), len(points) if end is None else min(end - first, len(points))
+    if motion is None and hi - lo < 30:
+        return calib  # no free motion recorded: the pose-only calibration
+    return refine_calibration(calib, image_points, np.asarray(points[lo:hi]), np.asarray(confs[lo:hi]),
+                              shared=shared, intrinsics=intrinsics)

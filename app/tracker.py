@@ -13,7 +13,9 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
 4. recovery (sec. 3.3): a filter with fewer than ``min_good`` particles of
    high unnormalised likelihood (eq. 2 distance below ``good_distance``)
    is lost: it reports nan and confidence 0, and each frame blobs of its
-   colour are searched, nearest first: round its last position every
+   colour are searched, nearest first (but a filter that the other camera
+   tells where to look, :meth:`Tracker.hint`, is reseeded there and
+   measured): round its last position every
    frame (every other frame once it has been lost for a while), the whole
    image every third frame; each search is made once a frame per camera
    and colour. A blob that another filter of the same colour
@@ -72,10 +74,17 @@ WIDE_EVERY = 3
 PATIENT_AFTER = 5
 #: A blob is taken by another filter whose estimate is this close (plus the blob radius), px.
 OCCUPIED_MARGIN = 6.0
+#: Radius of the disc a lost filter is reseeded in round a hint from the other views, px.
+HINT_SPREAD = 12.0
 #: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
 RECOVER_DISTANCE = 40.0
 #: A blob is T-pose background clutter when within this distance of it, px.
 CLUTTER_TOLERANCE = 4.0
+
+
+def _box(centre: FloatArray, half: int) -> tuple[int, int, int, int]:
+    x, y = int(centre[0]), int(centre[1])
+    return x - half, y - half, x + half, y + half
 
 
 @dataclass
@@ -86,11 +95,17 @@ class TrackState:
         points: ``(c, 6, 2) float`` marker estimates (eq. 5), nan where lost.
         confidence: ``(c, 6) float`` in [0, 1], 0 where lost.
         lost: ``(c, 6) bool``.
+        position: ``(6, 3) float`` body-frame positions, nan where unknown;
+            None until the pipeline triangulates the frame.
+        error: ``(6,) float`` their RMS reprojection errors, px (nan where a
+            position rests on one view); None until triangulated.
     """
 
     points: FloatArray
     confidence: FloatArray
     lost: BoolArray
+    position: FloatArray | None = None
+    error: FloatArray | None = None
 
 
 class Tracker:
@@ -164,6 +179,7 @@ class Tracker:
         self._light_models(np.ones((self.n_cameras, 3)))
         self.frame = 0
         self.lost_for = np.zeros(k, np.intp)  # frames each filter has been lost
+        self.hints: FloatArray = np.full((k, 2), np.nan)  # where the other views expect a lost marker
         self._blob_cache: dict[tuple, tuple[FloatArray, FloatArray]] = {}
 
     # -- set-up ---------------------------------------------------------------
@@ -381,13 +397,16 @@ class Tracker:
                                                threshold=self.recover_distance)
         return self._blob_cache[key]
 
-    def _free_blob(self, img: Image, k: int, roi: tuple[int, int, int, int] | None, step: int) -> tuple[FloatArray, float] | None:
-        """The best unclaimed blob of filter ``k``'s colour: nearest to its last position, else largest."""
+    def _free_blob(self, img: Image, k: int, roi: tuple[int, int, int, int] | None, step: int,
+                   near: FloatArray | None = None) -> tuple[FloatArray, float] | None:
+        """The best unclaimed blob of filter ``k``'s colour: nearest to ``near`` (default its
+        last position), else largest."""
         centres, areas = self._blobs(k // N_MARKERS, img, int(self.marker_of[k]), roi, step)
         radii = np.sqrt(areas / np.pi)
         order = np.arange(len(areas))
-        if np.all(np.isfinite(self.last[k])):
-            order = np.argsort(np.hypot(*(centres - self.last[k]).T), kind="stable")
+        near = self.last[k] if near is None else near
+        if np.all(np.isfinite(near)):
+            order = np.argsort(np.hypot(*(centres - near).T), kind="stable")
         for i in order:
             if not self._claimed(k, centres[i], radii[i]) and not self._is_clutter(k, centres[i], areas[i]):
                 return centres[i], float(radii[i])
@@ -399,14 +418,17 @@ class Tracker:
         reseeded: list[int] = []
         self.lost_for = np.where(self.lost, self.lost_for + 1, 0)
         for k in np.flatnonzero(self.lost):
+            hint = self.hints[k]
+            if np.all(np.isfinite(hint)) and not self._claimed(k, hint, HINT_SPREAD):
+                bank.reseed([k], hint[None], HINT_SPREAD)  # where the other views put it
+                reseeded.append(int(k))
+                continue
             if self.lost_for[k] > PATIENT_AFTER and (self.frame + k) % 2:
                 continue  # long hidden: search every other frame
             img = imgs[k // N_MARKERS]
             blob = None
             if np.all(np.isfinite(self.last[k])):
-                x, y = self.last[k]
-                blob = self._free_blob(img, k, (int(x) - NEAR_SEARCH, int(y) - NEAR_SEARCH,
-                                                int(x) + NEAR_SEARCH, int(y) + NEAR_SEARCH), 1)
+                blob = self._free_blob(img, k, _box(self.last[k], NEAR_SEARCH), 1)
             if blob is None and (self.frame + k) % WIDE_EVERY == 0:
                 blob = self._free_blob(img, k, None, WIDE_STEP)
             if blob is not None:
@@ -477,3 +499,15 @@ class Tracker:
     def mark_lost(self, camera: int, marker: int) -> None:
         """Drop one filter into recovery from the next frame on."""
         self.lost[camera * N_MARKERS + marker] = True
+
+    def hint(self, expected: FloatArray) -> None:
+        """Where the other cameras expect each marker (e.g. its 3D position projected).
+
+        A lost filter with a hint is reseeded round it (:data:`HINT_SPREAD`)
+        and measured, unless a live filter of its colour sits there; without
+        one it searches blobs round its last position and in the whole image.
+
+        Args:
+            expected : (c, 6, 2) float pixel positions, nan = no hint.
+        """
+        self.hints[:] = np.asarray(expected, dtype=np.float64).reshape(-1, 2)

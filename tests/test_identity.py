@@ -69,3 +69,28 @@ def test_one_lost_twin_on_the_others_blob():
     bad[0, LE] = np.nan
     swaps = find_swaps(p, f, bad, POSE_TARGETS[2], [(RS, LE)])
     assert swaps == [(0, RS, LE)]
+
+
+def test_a_view_on_something_else_is_the_one_dropped():
+    """Camera 1's right-hand filter sits on a red mug: camera 1 is wrong, camera 0 is not."""
+    from armcap.calibration.triangulate import triangulate
+    from armcap.identity import wrong_views
+
+    p = params()
+    body = POSE_TARGETS[3]  # elbows in
+    uv = project(body + [0.0, 1.0, 0.0])
+    for cam in (0, 1):
+        bad = uv.copy()
+        bad[cam, INDEX["right_hand"]] += [45.0, 30.0]
+        _, err, _ = triangulate(p, bad)
+        wrong = wrong_views(p, bad, err, body)
+        expected = np.zeros((2, 6), bool)
+        expected[cam, INDEX["right_hand"]] = True
+        np.testing.assert_array_equal(wrong, expected)
+    # Views that agree, or a marker with no earlier position, drop nothing.
+    _, err, _ = triangulate(p, uv)
+    assert not wrong_views(p, uv, err, body).any()
+    bad = uv.copy()
+    bad[0, INDEX["right_hand"]] += [45.0, 30.0]
+    _, err, _ = triangulate(p, bad)
+    assert not wrong_views(p, bad, err, np.full((6, 3), np.nan)).any()

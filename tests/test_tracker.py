@@ -170,3 +170,19 @@ def test_swap_hook_exchanges_two_filters() -> None:
     assert np.hypot(*(state.points[0, rs] - t[le])) < 3.0
     assert np.hypot(*(state.points[0, le] - t[rs])) < 3.0
     assert errors(state.points, 1)[1].max() < 3.0  # camera 1 untouched
+
+
+def test_a_lost_filter_comes_back_where_the_hint_puts_it() -> None:
+    """A hidden disc reappears far from where it was lost; the hint brings its filter straight back."""
+    scene = Scene(3)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=2)
+    tracker.start(scene.frame(0))
+    for i in range(1, 8):
+        tracker.update(scene.frame(i, hide=(0,)))
+    assert tracker.update(scene.frame(8, hide=(0,))).lost[:, 0].all()
+    hints = np.full((2, 6, 2), np.nan)
+    hints[:, 0] = [truth(40, 0)[0] + 5.0, truth(40, 1)[0] - 5.0]
+    tracker.hint(hints)
+    state = tracker.update(scene.frame(40))
+    assert not state.lost[:, 0].any()
+    assert errors(state.points, 40)[:, 0].max() < 3.0
