@@ -9,10 +9,10 @@ import cv2
 
 from armcap.markers import INDEX, parse_colour
 from armcap.sim import SCENARIOS, Session
-from armcap.sim.scenarios import CUSHION, MUG
+from armcap.sim.stress import CUSHION, MUG
 from armcap.sim.script import POSES_END
 
-TRACKING = ("distractor", "lighting")
+TRACKING = ("crossing", "hide", "clap", "punch", "distractor", "lighting")
 
 
 def _luma(img: np.ndarray) -> float:

@@ -32,11 +32,21 @@ def _wrap_near(angle: float, near: float) -> float:
 
 
 def arm_points(performer: Performer, state: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Elbow and hand (3,) world metres of one left-arm ``state`` (4,), torso unswayed."""
-    u, f = arm_directions(np.asarray(state, float)[None])
+    """Elbow and hand, world metres, of left-arm states, torso unswayed.
+
+    Args:
+        performer: the proportions.
+        state : (4,) or (n, 4) float degrees.
+
+    Returns:
+        elbow, hand : (3,) or (n, 3) float each.
+    """
+    state = np.asarray(state, float)
+    u, f = arm_directions(np.atleast_2d(state))
     shoulder = np.array([performer.shoulder_width / 2.0, 0.0, 0.0])
-    elbow = shoulder + performer.upper_arm * u[0]
-    return elbow, elbow + performer.forearm * f[0]
+    elbow = shoulder + performer.upper_arm * u
+    hand = elbow + performer.forearm * f
+    return (elbow[0], hand[0]) if state.ndim == 1 else (elbow, hand)
 
 
 def reach(performer: Performer, hand: FloatArray, elbow_hint: FloatArray,

@@ -187,7 +187,7 @@ def build_script(name: str, seconds: float | None, rng: np.random.Generator, pos
         SimError: for an unknown scenario, a length too short for the
             calibration poses plus one second of motion, or a bad option.
     """
-    from . import scenarios  # noqa: F401  (registers the built-in scenarios)
+    from . import scenarios, stress  # noqa: F401  (registers the built-in scenarios)
 
     if name not in SCENARIOS:
         raise SimError(f"unknown scenario {name!r}; known: {', '.join(sorted(SCENARIOS))}")
