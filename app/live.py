@@ -570,7 +570,8 @@ class LivePair:
                 self._lock.wait(min(left, 0.1))  # 0.1 s slices: stop() may come from a signal handler
             now = time.monotonic()
             lost = [c for c in self._cams if c.state is not CameraState.OPEN]
-            stalled = [c for c in self._cams if c.last_frame is None or now - c.last_frame > wait]
+            stalled = [c for c in self._cams
+                       if c.last_frame is None or now - c.last_frame > max(wait, 5.0 / (c.fps or 30.0))]
             if lost or stalled:
                 cam = (lost or stalled)[0]
                 if not lost:
