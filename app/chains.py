@@ -39,6 +39,8 @@ NOMINAL.setflags(write=False)
 HISTORY = 300
 #: Reprojection error (px) below which a triangulated segment is measured.
 MEASURE_PX = 3.0
+#: The medians are taken anew after this many measurements.
+REFRESH = 50
 #: A measurement more than this fraction off the current length is not taken.
 MEASURE_TOLERANCE = 0.25
 
@@ -52,11 +54,17 @@ class SegmentLengths:
 
     def __init__(self, history: int = HISTORY) -> None:
         self._seen: list[deque[float]] = [deque(maxlen=history) for _ in SEGMENTS]
+        self._a, self._b = (np.array(ends) for ends in zip(*SEGMENTS))
+        self._lengths = NOMINAL.copy()
+        self._since = 0  # measurements since the medians were taken
 
     @property
     def lengths(self) -> FloatArray:
         """``(5,) float`` current lengths, :data:`SEGMENTS` order."""
-        return np.array([np.median(s) if len(s) >= 10 else n for s, n in zip(self._seen, NOMINAL)])
+        if self._since >= REFRESH:
+            self._lengths = np.array([np.median(s) if len(s) >= 10 else n for s, n in zip(self._seen, NOMINAL)])
+            self._since = 0
+        return self._lengths
 
     def update(self, position: npt.ArrayLike, error: npt.ArrayLike) -> None:
         """Take the segments of frames whose both ends triangulated well.
@@ -68,12 +76,13 @@ class SegmentLengths:
         x, e = np.asarray(position, dtype=np.float64), np.asarray(error, dtype=np.float64)
         check_shape(x, (None, 6, 3), "position")
         check_shape(e, (x.shape[0], 6), "error")
-        current = self.lengths
-        for s, (a, b) in enumerate(SEGMENTS):
-            d = np.linalg.norm(x[:, a] - x[:, b], axis=1)
-            with np.errstate(invalid="ignore"):
-                ok = (e[:, a] < MEASURE_PX) & (e[:, b] < MEASURE_PX) & (np.abs(d / current[s] - 1) < MEASURE_TOLERANCE)
-            self._seen[s].extend(d[ok].tolist())
+        d = np.linalg.norm(x[:, self._a] - x[:, self._b], axis=2)  # (n, 5)
+        with np.errstate(invalid="ignore"):
+            ok = (e[:, self._a] < MEASURE_PX) & (e[:, self._b] < MEASURE_PX) & (
+                np.abs(d / self.lengths - 1) < MEASURE_TOLERANCE)
+        for s in np.flatnonzero(ok.any(axis=0)):
+            self._seen[s].extend(d[ok[:, s], s].tolist())
+        self._since += int(ok.sum())
 
 
 def rays(params: npt.ArrayLike, image: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:

@@ -26,11 +26,11 @@ import numpy as np
 from .types import FloatArray, Image
 
 #: Grid of background samples, columns x rows.
-GRID = (32, 24)
+GRID = (20, 15)
 #: Samples darker or brighter than these (8-bit) say little about a gain.
 DARKEST, BRIGHTEST = 24, 235
-#: Each frame's measured gain is blended in with this weight (noise vs lag).
-FOLLOW = 0.5
+#: Each measured gain is blended in with this weight (noise vs lag).
+FOLLOW = 0.6
 #: The model is lit anew when a gain moves this far from the one it was lit by.
 TOLERANCE = 0.02
 #: Fewer usable samples than this and the gain is kept.
@@ -49,16 +49,18 @@ class LightingGain:
     """
 
     def __init__(self, references: Sequence[Image], grid: tuple[int, int] = GRID) -> None:
-        self._samples: list[tuple[np.ndarray, np.ndarray]] = []
-        self._reference: list[FloatArray] = []
+        self._samples: list[np.ndarray] = []  # flat pixel indices of the usable samples
+        self._log_reference: list[FloatArray] = []
         for img in references:
             h, w = img.shape[:2]
             xs = ((np.arange(grid[0]) + 0.5) * w / grid[0]).astype(np.intp)
             ys = ((np.arange(grid[1]) + 0.5) * h / grid[1]).astype(np.intp)
-            yy, xx = np.meshgrid(ys, xs, indexing="ij")
-            self._samples.append((yy.ravel(), xx.ravel()))
-            self._reference.append(img[yy.ravel(), xx.ravel()].astype(np.float64))
-        self.gain: FloatArray = np.ones((len(self._reference), 3))
+            flat = (ys[:, None] * w + xs[None, :]).ravel()
+            ref = np.take(img.reshape(-1, 3), flat, axis=0)
+            usable = ((ref > DARKEST) & (ref < BRIGHTEST)).all(axis=1)
+            self._samples.append(flat[usable])
+            self._log_reference.append(np.log(ref[usable].astype(np.float32)))
+        self.gain: FloatArray = np.ones((len(self._samples), 3))
 
     def measure(self, images: Sequence[Image]) -> FloatArray:
         """This frame's gain of each camera, blended into :attr:`gain`.
@@ -70,13 +72,11 @@ class LightingGain:
             (c, 3) float, the updated :attr:`gain`.
         """
         for c, img in enumerate(images):
-            yy, xx = self._samples[c]
-            now = img[yy, xx].astype(np.float64)
-            ref = self._reference[c]
-            ok = (ref > DARKEST) & (ref < BRIGHTEST) & (now > DARKEST / 2) & (now < 255)
-            ok = ok.all(axis=1)
+            now = np.take(img.reshape(-1, 3), self._samples[c], axis=0)
+            ok = ((now > DARKEST // 2) & (now < 255)).all(axis=1)
             if np.count_nonzero(ok) < MIN_SAMPLES:
                 continue
-            measured = np.exp(np.median(np.log(now[ok] / ref[ok]), axis=0))
+            ratio = np.log(now[ok].astype(np.float32)) - self._log_reference[c][ok]
+            measured = np.exp(np.median(ratio, axis=0))
             self.gain[c] += FOLLOW * (measured - self.gain[c])
         return self.gain

@@ -63,6 +63,8 @@ N_MARKERS = len(MARKERS)
 CONFIDENT_FRACTION = 0.3
 #: Radius of the disc particles are seeded in at start, px.
 SEED_RADIUS = 8.0
+#: The light is measured every this many frames (it drifts over seconds).
+LIGHT_EVERY = 3
 #: Half-width of the first recovery search box round the last position, px.
 NEAR_SEARCH = 60
 #: Subsampling of the whole-image recovery search.
@@ -320,7 +322,7 @@ class Tracker:
         imgs = self._check(images)
         self.frame += 1
         self._blob_cache.clear()
-        if self.follow_light:
+        if self.follow_light and self.frame % LIGHT_EVERY == 0:
             self._follow_light(imgs)
         bank.predict()
         d2 = self._sq_distance(imgs, None)

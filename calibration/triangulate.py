@@ -8,8 +8,11 @@ the two rows obtained by multiplying out eqs. 6-7::
 
 and solve ``S X = q`` in the least-squares sense. Here the same system is
 built for any number of cameras, unseen cameras' rows weighted to zero, all
-points solved at once by a batched QR (least squares without forming
-``(S^T S)^-1``). The residual of a row is the reprojection error times that
+points solved at once: each point's three unknowns from its 3x3 normal
+equations, solved (not inverted) in one batched call, which in double
+precision loses nothing here (the test against exact projections holds to
+1e-6) and costs a third of a batched QR on the few points of a frame.
+The residual of a row is the reprojection error times that
 camera's ``p9 X + p10 Y + p11 Z + 1`` (the point's depth relative to the
 world origin's); a few re-weighting passes divide it out (iterative linear
 triangulation), so cameras at different distances count by their pixel
@@ -110,25 +113,27 @@ def triangulate(
         return out, err, views
     pm = projection_matrices(p)
     xy = np.where(seen[..., None], im, 0.0)[:, ok]  # (c, k, 2)
-    w_seen = seen[:, ok].astype(np.float64)  # (c, k)
+    k = xy.shape[1]
     # Eq. 12: rows (p9 x - p1, p10 x - p2, p11 x - p3) and the y analogue.
-    s = xy[..., :, None] * pm[:, None, 2:3, :3] - pm[:, None, :2, :3]  # (c, k, 2, 3)
+    s = (xy[..., :, None] * pm[:, None, 2:3, :3] - pm[:, None, :2, :3]).transpose(1, 0, 2, 3).reshape(k, 2 * c, 3)
     # Eq. 13: p4 - x, p8 - y (p12 = 1 in general form).
-    q = pm[:, None, :2, 3] - xy * pm[:, None, 2:3, 3]  # (c, k, 2)
-    k = s.shape[1]
+    q = (pm[:, None, :2, 3] - xy * pm[:, None, 2:3, 3]).transpose(1, 0, 2).reshape(k, 2 * c, 1)
+    w_seen = seen[:, ok].T.astype(np.float64)  # (k, c)
     weight = w_seen
     for _ in range(max(int(refine), 0) + 1):
-        a = (s * weight[..., None, None]).transpose(1, 0, 2, 3).reshape(k, 2 * c, 3)
-        b = (q * weight[..., None]).transpose(1, 0, 2).reshape(k, 2 * c)
-        qf, rf = np.linalg.qr(a)  # batched least squares, (k, 2c, 3), (k, 3, 3)
-        diag = np.abs(np.diagonal(rf, axis1=1, axis2=2))
-        solvable = diag.min(axis=1) > _SINGULAR * np.maximum(diag.max(axis=1), np.finfo(float).tiny)
-        rf = np.where(solvable[:, None, None], rf, np.eye(3))
-        x = np.linalg.solve(rf, np.einsum("kri,kr->ki", qf, b)[..., None])[..., 0]
+        sw = s * np.repeat(weight, 2, axis=1)[..., None]  # each camera's two rows weighted
+        st = sw.transpose(0, 2, 1)
+        a = st @ sw  # (k, 3, 3): the weighted system's normal matrix
+        # Parallel rays (a point on the baseline) leave it singular: eigenvalue ratio ~ below 1e-20.
+        scale = np.trace(a, axis1=1, axis2=2) / 3.0
+        solvable = np.linalg.det(a) > _SINGULAR**2 * np.maximum(scale, np.finfo(float).tiny) ** 3
+        a[~solvable] = np.eye(3)
+        x = np.linalg.solve(a, st @ (q * np.repeat(weight, 2, axis=1)[..., None]))[..., 0]
         x[~solvable] = np.nan
-        depth = np.einsum("ci,ki->ck", pm[:, 2, :3], x) + pm[:, 2, 3:4]  # p9 X + p10 Y + p11 Z + 1
+        depth = x @ pm[:, 2, :3].T + pm[:, 2, 3]  # (k, c): p9 X + p10 Y + p11 Z + 1
         with np.errstate(divide="ignore", invalid="ignore"):
             weight = np.where(np.isfinite(depth), w_seen / np.maximum(np.abs(depth), 1e-12), w_seen)
+    w_seen = w_seen.T  # (c, k)
     out[ok] = x
     with np.errstate(invalid="ignore"):
         d2 = np.sum((project_all(p, x) - xy) ** 2, axis=2)  # (c, k)
