@@ -77,6 +77,25 @@ def _tracking_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="random seed of the particle filters (0)")
 
 
+def _ok_form(text: str) -> int:
+    if text.strip() not in ("1", "3", "4"):
+        raise argparse.ArgumentTypeError(f"{text!r}: /VMC/Ext/OK has 1, 3 or 4 arguments")
+    return int(text)
+
+
+def _vmc_options(p: argparse.ArgumentParser) -> None:
+    """The VMC sender's settings; each overrides the preset's (protocol/presets.py)."""
+    from .protocol.presets import PRESETS
+    p.add_argument("--preset", metavar="NAME", help=f"receiver preset: {', '.join(PRESETS)} (default)")
+    p.add_argument("--avatar", metavar="FILE", help="the avatar's .vrm/.glb: send its own bone offsets")
+    p.add_argument("--ok-form", type=_ok_form, metavar="N", help="/VMC/Ext/OK with 1, 3 or 4 arguments")
+    p.add_argument("--root", action=argparse.BooleanOptionalAction, default=None,
+                   help="send an identity /VMC/Ext/Root/Pos")
+    p.add_argument("--rate", type=_positive_float, metavar="HZ", help="bundles per second, re-sending the latest pose")
+    p.add_argument("--keepalive", type=_positive_float, metavar="S", help="re-send a still pose after S seconds")
+    p.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None, help="mirror left and right")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``armcap`` argument parser with its subcommands."""
     parser = _Parser(prog="armcap", description="Arm motion capture with two webcams and colour markers, streamed as VMC.")
@@ -99,15 +118,19 @@ def build_parser() -> argparse.ArgumentParser:
     proc.add_argument("--colors", required=True, help="colours file (JSON)")
     proc.add_argument("--calibration", required=True, help="calibration file from armcap calibrate")
     proc.add_argument("--out", required=True, help="motion file to write (JSON Lines)")
-    proc.add_argument("--vmc", metavar="HOST:PORT", help="also stream each frame as VMC to HOST:PORT")
+    proc.add_argument("--vmc", metavar="HOST:PORT", action="append",
+                      help="also stream each frame as VMC to HOST:PORT (repeat for several receivers)")
     proc.add_argument("--realtime", action="store_true", help="pace the VMC stream at the videos' frame rate")
+    _vmc_options(proc)
     _tracking_options(proc)
 
     demo = sub.add_parser("demo", help="the whole pipeline on the simulated performer, streaming VMC")
     demo.add_argument("--no-gui", action="store_true", help="run headless, without the preview window")
     demo.add_argument("--seconds", type=_positive_float, help="stop after N seconds")
-    demo.add_argument("--vmc", metavar="HOST:PORT", default="127.0.0.1:39539", help="where VMC goes (127.0.0.1:39539)")
+    demo.add_argument("--vmc", metavar="HOST:PORT", action="append",
+                      help="where VMC goes (127.0.0.1:39539, or the preset's port); repeat for several receivers")
     demo.add_argument("--scenario", default="slow", help="simulator scenario (slow)")
+    _vmc_options(demo)
     _tracking_options(demo)
 
     sim = sub.add_parser("simulate", help="write a simulated session: two videos, colours, pose frames, truth")

@@ -13,15 +13,20 @@ import time
 
 from .markers import parse_colour
 from .pipeline import Pipeline, calibrate_session
-from .protocol.sender import VmcSender, parse_destination
+from .protocol.sender import VmcStream
 from .sources import SimulatorSource
 
 
-def run_headless(args: argparse.Namespace) -> int:
-    """Run the demo without a window until ``args.seconds`` have streamed (or Ctrl-C)."""
+def run_headless(args: argparse.Namespace, sender: VmcStream) -> int:
+    """Run the demo without a window until ``args.seconds`` have streamed (or Ctrl-C).
+
+    Args:
+        args: the parsed ``demo`` arguments.
+        sender: where VMC goes (:func:`armcap.commands.open_vmc`); closed by the caller.
+    """
     from .sim import Session
 
-    destination = parse_destination(args.vmc)
+    where = ", ".join(f"{h}:{p}" for h, p in sender.destinations)
     session = Session(scenario=args.scenario, seed=args.seed)
     colours = {name: parse_colour(c, name) for name, c in session.colours.items()}
     print("armcap demo: calibrating from the simulated performer's four poses ...", file=sys.stderr)
@@ -29,32 +34,31 @@ def run_headless(args: argparse.Namespace) -> int:
                               session.pose_frames, particles=args.particles, sigma=args.sigma, seed=args.seed)
     rms = ", ".join(f"{cam.rms_px:.2f} px" for cam in calib.cameras)
     print(f"armcap demo: calibrated (reprojection RMS {rms}); streaming VMC to "
-          f"{destination[0]}:{destination[1]}", file=sys.stderr)
+          f"{where}", file=sys.stderr)
     pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
     period = 1.0 / session.fps
-    with VmcSender([destination]) as sender:
-        start = last_status = time.perf_counter()
-        frames_done = status_frames = 0
-        while args.seconds is None or time.perf_counter() - start < args.seconds:
-            source = SimulatorSource(session)
-            for index in range(session.n_frames):
-                frames = source.read()
-                assert frames is not None
-                if index == 0:
-                    pipeline.start(frames)
-                result = pipeline.step(frames, index, index * period)
-                sender.send(result.bones, time.perf_counter() - start)
-                frames_done += 1
-                now = time.perf_counter()
-                if now - last_status >= 1.0:
-                    fps = (frames_done - status_frames) / (now - last_status)
-                    print(f"armcap demo: {now - start:5.1f} s  {fps:4.1f} fps  {result.tracked}/6 markers tracked  "
-                          f"{sender.packets_sent} VMC bundles to {destination[0]}:{destination[1]}", file=sys.stderr)
-                    status_frames, last_status = frames_done, now
-                if args.seconds is not None and now - start >= args.seconds:
-                    break
-                delay = start + frames_done * period - time.perf_counter()
-                if delay > 0:
-                    time.sleep(delay)
+    start = last_status = time.perf_counter()
+    frames_done = status_frames = 0
+    while args.seconds is None or time.perf_counter() - start < args.seconds:
+        source = SimulatorSource(session)
+        for index in range(session.n_frames):
+            frames = source.read()
+            assert frames is not None
+            if index == 0:
+                pipeline.start(frames)
+            result = pipeline.step(frames, index, index * period)
+            sender.send(result.bones, time.perf_counter() - start, tracking=result.tracked == len(result.position))
+            frames_done += 1
+            now = time.perf_counter()
+            if now - last_status >= 1.0:
+                fps = (frames_done - status_frames) / (now - last_status)
+                print(f"armcap demo: {now - start:5.1f} s  {fps:4.1f} fps  {result.tracked}/6 markers tracked  "
+                      f"{sender.packets_sent} VMC bundles to {where}", file=sys.stderr)
+                status_frames, last_status = frames_done, now
+            if args.seconds is not None and now - start >= args.seconds:
+                break
+            delay = start + frames_done * period - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
     print(f"armcap demo: streamed {frames_done} frames", file=sys.stderr)
     return 0

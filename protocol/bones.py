@@ -15,7 +15,10 @@ sends the rest offsets of a standard adult humanoid, :data:`STANDARD_OFFSETS`
 
 from __future__ import annotations
 
+from typing import Mapping
+
 import numpy as np
+import numpy.typing as npt
 
 from armcap.types import FloatArray
 
@@ -119,3 +122,30 @@ def rest_position(name: str, offsets: dict[str, FloatArray] | None = None) -> Fl
         total = total + np.asarray(table[bone], dtype=np.float64)
         bone = PARENTS[bone]
     return total
+
+
+def mirror_name(name: str) -> str:
+    """The bone on the other side: ``LeftUpperArm`` <-> ``RightUpperArm``; others unchanged."""
+    if name.startswith("Left"):
+        return "Right" + name[4:]
+    if name.startswith("Right"):
+        return "Left" + name[5:]
+    return name
+
+
+def mirror_pose(bones: Mapping[str, npt.ArrayLike]) -> dict[str, FloatArray]:
+    """A pose seen in a mirror: left and right bones swapped, each rotation reflected.
+
+    The reflection is through the avatar's median plane (Unity ``x = 0``):
+    a rotation ``R`` becomes ``M R M`` with ``M = diag(-1, 1, 1)``, i.e. the
+    quaternion ``(x, y, z, w)`` becomes ``(x, -y, -z, w)``. The protocol has
+    no mirror flag, so mirroring is the sender's job (notes sec. 4).
+
+    Args:
+        bones: bone name -> ``(4,) float`` quaternion ``(x, y, z, w)``.
+
+    Returns:
+        The mirrored pose, a new dict in the same order of (swapped) names.
+    """
+    flip = np.array([1.0, -1.0, -1.0, 1.0])
+    return {mirror_name(name): np.asarray(q, dtype=np.float64) * flip for name, q in bones.items()}

@@ -2,8 +2,8 @@
 
 The bundle (vmc-protocol-notes sec. 3 and 6.1) has timetag Immediate and
 holds, in order: ``/VMC/Ext/Root/Pos`` (optional, identity), one
-``/VMC/Ext/Bone/Pos`` per bone, ``/VMC/Ext/OK`` and exactly one
-``/VMC/Ext/T``. Every number is float32 (``f``) or int32 (``i``): uOSC, the
+``/VMC/Ext/Bone/Pos`` per bone, ``/VMC/Ext/OK`` (1, 3 or 4 int32, see
+:func:`ok_values`) and exactly one ``/VMC/Ext/T``. Every number is float32 (``f``) or int32 (``i``): uOSC, the
 parser inside EVMC4U, VSeeFace and VMagicMirror, misreads any other tag.
 
 The OSC 1.0 wire format written here: a string is its UTF-8 bytes plus 1 to
@@ -97,12 +97,37 @@ _ROOT_ELEMENT = _element(osc_message(ROOT_ADDRESS, "sfffffff", "root", 0, 0, 0, 
 _TIME_HEAD = _element(osc_message(TIME_ADDRESS, "f", 0.0))[: -_ONE_F.size]
 
 
+#: The ``/VMC/Ext/OK`` argument counts the protocol defines (notes sec. 2).
+OK_FORMS: tuple[int, ...] = (1, 3, 4)
+#: ``calibration_state`` 3 = Calibrated; ``calibration_mode`` 0 = normal.
+CALIBRATED, NORMAL_MODE = 3, 0
+
+
+def ok_values(form: int, *, loaded: bool = True, tracking: bool = True) -> tuple[int, ...]:
+    """The ``/VMC/Ext/OK`` arguments of one of the protocol's three forms.
+
+    Args:
+        form: 1 ``(loaded)``, 3 ``(loaded, calibration_state, calibration_mode)``
+            (V2.5) or 4, which adds ``tracking_status`` (V2.7).
+        loaded: the model is loaded and bones are being sent.
+        tracking: tracking is good now (form 4 sends 1, else 0); armcap's
+            calibration is done before it streams, so the state is Calibrated.
+
+    Raises:
+        VmcError: on a form other than 1, 3 or 4.
+    """
+    if isinstance(form, bool) or form not in OK_FORMS:
+        raise VmcError(f"/VMC/Ext/OK form must be 1, 3 or 4 arguments, got {form!r}")
+    values = (int(bool(loaded)), CALIBRATED, NORMAL_MODE, int(bool(tracking)))
+    return values[:1] if form == 1 else values[:form]
+
+
 def ok_element(*values: int) -> bytes:
     """The ``/VMC/Ext/OK`` bundle element for ``values`` (all int32).
 
-    Only the 1-argument form ``(loaded,)`` is sent today; the protocol also
-    defines ``(loaded, calibration_state, calibration_mode)`` (V2.5) and
-    that plus ``tracking_status`` (V2.7), which this function encodes too.
+    The protocol's forms are ``(loaded,)``, ``(loaded, calibration_state,
+    calibration_mode)`` (V2.5) and that plus ``tracking_status`` (V2.7);
+    :func:`ok_values` builds them.
 
     Raises:
         VmcError: on another number of values or a value out of range.
@@ -116,7 +141,12 @@ def ok_element(*values: int) -> bytes:
     return _element(osc_message(OK_ADDRESS, "i" * len(values), *(int(v) for v in values)))
 
 
-_OK_ELEMENTS: dict[int, bytes] = {v: ok_element(v) for v in (0, 1)}
+_OK_ELEMENTS: dict[object, bytes] = {v: ok_element(v) for v in (0, 1)}
+for _form in OK_FORMS:
+    for _loaded in (False, True):
+        for _tracking in (False, True):
+            _values = ok_values(_form, loaded=_loaded, tracking=_tracking)
+            _OK_ELEMENTS[_values] = ok_element(*_values)
 
 
 def _unknown_bone(name: object) -> VmcError:
@@ -168,7 +198,7 @@ def encode_frame(
     time: float,
     *,
     offsets: Mapping[str, npt.ArrayLike] = STANDARD_OFFSETS,
-    ok: int = 1,
+    ok: int | tuple[int, ...] = 1,
     root: bool = False,
 ) -> bytes:
     """Encode one frame of bone rotations as one VMC OSC bundle.
@@ -181,7 +211,9 @@ def encode_frame(
         time: the sender's time in seconds, sent as ``/VMC/Ext/T`` (float32).
         offsets: bone name -> local rest position ``(3,) float`` (Unity metres)
             sent with each bone; every bone in ``bones`` needs one.
-        ok: the ``/VMC/Ext/OK`` "loaded" value, 1 (model loaded, bones sent) or 0.
+        ok: the ``/VMC/Ext/OK`` arguments: an int, the 1-argument form's
+            "loaded" value (1 model loaded, bones sent; 0), or a tuple of
+            1, 3 or 4 ints (:func:`ok_values`).
         root: also send ``/VMC/Ext/Root/Pos`` "root" at the origin with identity rotation.
 
     Returns:
@@ -205,8 +237,10 @@ def encode_frame(
         px, py, pz = _position(name, offsets)
         parts.append(head)
         parts.append(pack(px, py, pz, qx, qy, qz, qw))
-    ok_bytes = _OK_ELEMENTS.get(ok) if type(ok) is int else None
-    parts.append(ok_element(ok) if ok_bytes is None else ok_bytes)  # ok_element raises on bad values
+    ok_bytes = _OK_ELEMENTS.get(ok) if type(ok) in (int, tuple) else None
+    if ok_bytes is None:  # ok_element raises on bad values
+        ok_bytes = ok_element(*ok) if isinstance(ok, tuple) else ok_element(ok)
+    parts.append(ok_bytes)
     try:
         t = float(time)
     except (TypeError, ValueError):

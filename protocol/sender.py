@@ -6,18 +6,30 @@ changes source port would make it drop the stream (vmc-protocol-notes
 sec. 3). The socket is non-blocking and errors are counted, never raised:
 a receiver that is not running (ICMP port unreachable), a full send buffer
 or an unreachable network must not stop the capture.
+
+:class:`VmcSender` sends one bundle when told; :class:`VmcStream` wraps it
+with a steady rate (the latest pose re-sent at ``rate`` per second, whatever
+the camera's rate) or a keep-alive (the latest pose re-sent after
+``keepalive`` seconds without a new one): VMagicMirror counts a source as
+gone after 0.5 s of silence (vmc-protocol-notes sec. 5).
 """
 
 from __future__ import annotations
 
 import socket
+import threading
+import time as _time
 from types import TracebackType
-from typing import Mapping, Sequence
+from typing import TYPE_CHECKING, Callable, Mapping, Sequence
 
+import numpy as np
 import numpy.typing as npt
 
-from .bones import STANDARD_OFFSETS
-from .encoding import VmcError, encode_frame
+from .bones import STANDARD_OFFSETS, mirror_pose
+from .encoding import VmcError, encode_frame, ok_values
+
+if TYPE_CHECKING:
+    from .presets import Preset
 
 #: The marionette port most receivers listen on (EVMC4U, Warudo).
 DEFAULT_PORT = 39539
@@ -78,6 +90,8 @@ class VmcSender:
         *,
         offsets: Mapping[str, npt.ArrayLike] = STANDARD_OFFSETS,
         root: bool = False,
+        ok_form: int = 1,
+        mirror: bool = False,
     ) -> None:
         """Open the socket.
 
@@ -85,10 +99,14 @@ class VmcSender:
             destinations: ``(host, port)`` pairs; host names are resolved here, once.
             offsets: rest position offsets sent with each bone (see :func:`encode_frame`).
             root: also send an identity ``/VMC/Ext/Root/Pos`` in every bundle.
+            ok_form: ``/VMC/Ext/OK`` with 1, 3 or 4 arguments (:func:`ok_values`).
+            mirror: send the mirror image of each pose (:func:`~armcap.protocol.bones.mirror_pose`).
 
         Raises:
-            VmcError: on no destination, a bad port, or a host that does not resolve.
+            VmcError: on no destination, a bad port, a host that does not
+                resolve, or a bad ``ok_form``.
         """
+        ok_values(ok_form)  # raises on a bad form
         if isinstance(destinations, (str, bytes)) or len(destinations) == 0:
             raise VmcError(f"VMC sender needs at least one (host, port) destination, got {destinations!r}")
         resolved = []
@@ -101,6 +119,8 @@ class VmcSender:
         self.destinations: tuple[tuple[str, int], ...] = tuple(resolved)
         self.offsets = offsets
         self.root = root
+        self.ok_form = ok_form
+        self.mirror = mirror
         self.packets_sent = 0
         self.errors = 0
         self.last_error: str | None = None
@@ -112,13 +132,23 @@ class VmcSender:
         """True after :meth:`close`."""
         return self._sock is None
 
-    def send(self, bones: Mapping[str, npt.ArrayLike], time: float, *, ok: int = 1) -> int:
+    def send(
+        self,
+        bones: Mapping[str, npt.ArrayLike],
+        time: float,
+        *,
+        tracking: bool = True,
+        ok: int | tuple[int, ...] | None = None,
+    ) -> int:
         """Encode one frame and send it to every destination.
 
         Args:
             bones: bone name -> local rotation ``(4,) float`` ``(x, y, z, w)``, Unity convention.
             time: the stream's time in seconds (``/VMC/Ext/T``).
-            ok: the ``/VMC/Ext/OK`` loaded value (1 or 0).
+            tracking: whether tracking is good now: the 4-argument OK's
+                ``tracking_status`` (the 1- and 3-argument forms have none).
+            ok: explicit ``/VMC/Ext/OK`` arguments instead of the ``ok_form``
+                ones (an int is the 1-argument form's loaded value).
 
         Returns:
             The datagram's size in bytes (what each destination is sent).
@@ -126,6 +156,10 @@ class VmcSender:
         Raises:
             VmcError: on bad bones or time (see :func:`encode_frame`) or a closed sender.
         """
+        if self.mirror:
+            bones = mirror_pose(bones)
+        if ok is None:
+            ok = ok_values(self.ok_form, tracking=tracking)
         data = encode_frame(bones, time, offsets=self.offsets, ok=ok, root=self.root)
         self.send_bytes(data)
         return len(data)
@@ -177,3 +211,151 @@ class VmcSender:
     def __repr__(self) -> str:
         dests = ", ".join(f"{h}:{p}" for h, p in self.destinations)
         return f"VmcSender([{dests}], packets_sent={self.packets_sent}, errors={self.errors})"
+
+
+class VmcStream:
+    """A :class:`VmcSender` at a steady rate or with a keep-alive, from a thread.
+
+    :meth:`send` has the sender's signature, so the pipeline can use either.
+    With ``rate`` set, :meth:`send` only stores the pose; the thread sends
+    the latest one every ``1/rate`` s with ``T`` = seconds since the stream
+    started. With ``rate`` None, :meth:`send` sends at once with the caller's
+    time, and the thread re-sends the latest pose when ``keepalive`` seconds
+    pass without one (``T`` advanced by the time since).
+
+    Args:
+        sender: the socket and encoding options; closed with the stream.
+        rate: bundles per second (0-1000), or None.
+        keepalive: seconds, or None (no keep-alive; only with ``rate`` None).
+
+    Raises:
+        VmcError: on a bad rate or keep-alive.
+    """
+
+    def __init__(self, sender: VmcSender, *, rate: float | None = None, keepalive: float | None = 0.2,
+                 clock: Callable[[], float] = _time.perf_counter) -> None:
+        if rate is not None and not 0 < rate <= 1000:
+            raise VmcError(f"VMC rate must be 0-1000 bundles per second, got {rate!r}")
+        if keepalive is not None and not 0 < keepalive <= 10:
+            raise VmcError(f"VMC keep-alive must be 0-10 s, got {keepalive!r}")
+        self.sender = sender
+        self.rate = rate
+        self.keepalive = keepalive
+        self.clock = clock
+        self.resent = 0  # bundles the thread sent (rate ticks or keep-alives)
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._pose: dict[str, np.ndarray] | None = None
+        self._tracking = False
+        self._start = clock()
+        self._last_send = self._start  # clock() of the last datagram
+        self._last_time = 0.0  # its T
+        self._thread: threading.Thread | None = None
+        if rate is not None or keepalive is not None:
+            self._thread = threading.Thread(target=self._run, name="armcap-vmc", daemon=True)
+            self._thread.start()
+
+    @property
+    def destinations(self) -> tuple[tuple[str, int], ...]:
+        return self.sender.destinations
+
+    @property
+    def packets_sent(self) -> int:
+        return self.sender.packets_sent
+
+    @property
+    def closed(self) -> bool:
+        return self.sender.closed
+
+    def send(self, bones: Mapping[str, npt.ArrayLike], time: float, *, tracking: bool = True) -> int:
+        """Hand over the latest pose (and send it now unless a rate is set).
+
+        Args:
+            bones: bone name -> ``(4,) float`` quaternion, Unity convention.
+            time: the caller's time in seconds (``T`` when sent now).
+            tracking: whether tracking is good now (the 4-argument OK).
+
+        Returns:
+            The datagram's size in bytes, or 0 when only stored.
+
+        Raises:
+            VmcError: on bad bones or time, or a closed stream.
+        """
+        pose = {name: np.array(q, dtype=np.float64) for name, q in bones.items()}
+        with self._lock:
+            if self.sender.closed:
+                raise VmcError("VMC sender is closed")
+            if self.rate is not None:
+                encode_frame(pose, 0.0, offsets=self.sender.offsets)  # refuse bad input in the caller's thread
+                self._pose, self._tracking = pose, bool(tracking)
+                return 0
+            size = self.sender.send(pose, time, tracking=tracking)
+            self._pose, self._tracking = pose, bool(tracking)
+            self._last_send, self._last_time = self.clock(), float(time)
+            return size
+
+    def _run(self) -> None:
+        period = 1.0 / self.rate if self.rate is not None else None
+        next_tick = self._start
+        while not self._stop.is_set():
+            now = self.clock()
+            if period is not None:
+                next_tick += period
+                if next_tick < now - period:  # fell behind (a stalled machine): do not burst
+                    next_tick = now + period
+            else:
+                assert self.keepalive is not None
+                next_tick = self._last_send + self.keepalive
+            if self._stop.wait(max(next_tick - now, 0.0)):
+                return
+            with self._lock:
+                if self._pose is None or self.sender.closed:
+                    continue
+                now = self.clock()
+                if period is not None:
+                    t = now - self._start
+                elif now - self._last_send >= self.keepalive - 1e-4:  # type: ignore[operator]
+                    t = self._last_time + (now - self._last_send)
+                else:
+                    continue  # a fresh pose came in meanwhile
+                self.sender.send(self._pose, t, tracking=self._tracking)
+                self._last_send, self._last_time = now, t
+                self.resent += 1
+
+    def close(self) -> None:
+        """Stop the thread and close the socket; calling it again does nothing."""
+        self._stop.set()
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join()
+        with self._lock:
+            self.sender.close()
+
+    def __enter__(self) -> VmcStream:
+        return self
+
+    def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,
+                 tb: TracebackType | None) -> None:
+        self.close()
+
+
+def open_stream(
+    destinations: Sequence[tuple[str, int]],
+    preset: "Preset",
+    offsets: Mapping[str, npt.ArrayLike] = STANDARD_OFFSETS,
+) -> VmcStream:
+    """A :class:`VmcStream` with a preset's settings.
+
+    Args:
+        destinations: ``(host, port)`` pairs.
+        preset: root, OK form, mirror, rate and keep-alive.
+        offsets: the avatar's rest offsets (:func:`~armcap.protocol.avatar.load_avatar`).
+
+    Raises:
+        VmcError: on a bad destination or setting.
+    """
+    sender = VmcSender(destinations, offsets=offsets, root=preset.root, ok_form=preset.ok_form, mirror=preset.mirror)
+    try:
+        return VmcStream(sender, rate=preset.rate, keepalive=preset.keepalive)
+    except Exception:
+        sender.close()
+        raise

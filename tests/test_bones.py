@@ -12,6 +12,8 @@ from armcap.protocol.bones import (
     HUMAN_BODY_BONES,
     PARENTS,
     STANDARD_OFFSETS,
+    mirror_name,
+    mirror_pose,
     rest_position,
 )
 
@@ -70,3 +72,30 @@ def test_rest_positions_form_a_t_pose() -> None:
     assert unity.vector_to_unity([1.0, 0.0, 0.0])[0] < 0
     with pytest.raises(KeyError):
         rest_position("LeftIndexProximal")
+
+
+def test_mirror_name() -> None:
+    assert mirror_name("LeftUpperArm") == "RightUpperArm" and mirror_name("RightHand") == "LeftHand"
+    assert mirror_name("Spine") == "Spine" and mirror_name("LeftLittleDistal") == "RightLittleDistal"
+    for name in HUMAN_BODY_BONES:
+        assert mirror_name(name) in HUMAN_BODY_BONES and mirror_name(mirror_name(name)) == name
+
+
+def test_mirror_pose_reflects_directions() -> None:
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(4, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    pose = dict(zip(ARM_BONES, q))
+    mirrored = mirror_pose(pose)
+    assert list(mirrored) == ["RightUpperArm", "RightLowerArm", "LeftUpperArm", "LeftLowerArm"]
+    flip = np.array([-1.0, 1.0, 1.0])
+    for name, quat in pose.items():
+        rest = STANDARD_OFFSETS[name] / np.linalg.norm(STANDARD_OFFSETS[name])
+        other_rest = STANDARD_OFFSETS[mirror_name(name)] / np.linalg.norm(STANDARD_OFFSETS[mirror_name(name)])
+        np.testing.assert_allclose(other_rest, rest * flip)
+        # The mirrored bone points where the mirror image of the original points.
+        np.testing.assert_allclose(unity.rotate(mirrored[mirror_name(name)], other_rest),
+                                   unity.rotate(quat, rest) * flip, atol=1e-12)
+    down_left = {"LeftUpperArm": np.array([0.0, 0.0, np.sqrt(0.5), np.sqrt(0.5)])}  # +90 deg about Z: left arm down
+    np.testing.assert_allclose(unity.rotate(mirror_pose(down_left)["RightUpperArm"], [1.0, 0.0, 0.0]), [0.0, -1.0, 0.0],
+                               atol=1e-12)

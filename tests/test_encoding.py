@@ -16,7 +16,7 @@ from pythonosc.osc_message_builder import OscMessageBuilder
 from armcap.errors import ArmcapError
 from armcap.protocol import unity
 from armcap.protocol.bones import ARM_BONES, HUMAN_BODY_BONES, STANDARD_OFFSETS
-from armcap.protocol.encoding import MAX_BUNDLE_BYTES, VmcError, encode_frame, ok_element, osc_message
+from armcap.protocol.encoding import MAX_BUNDLE_BYTES, OK_FORMS, VmcError, encode_frame, ok_element, ok_values, osc_message
 
 EIGHT = ("LeftShoulder", "LeftUpperArm", "LeftLowerArm", "LeftHand",
          "RightShoulder", "RightUpperArm", "RightLowerArm", "RightHand")
@@ -187,3 +187,28 @@ def test_encode_is_fast() -> None:
     n = 2000
     per_call = min(timeit.repeat(lambda: encode_frame(bones, 1.0), number=n, repeat=5)) / n
     assert per_call < 200e-6, f"{per_call * 1e6:.1f} us per 8-bone frame"
+
+
+def test_ok_values_forms() -> None:
+    assert OK_FORMS == (1, 3, 4)
+    assert ok_values(1) == (1,) and ok_values(1, tracking=False) == (1,)
+    assert ok_values(3) == (1, 3, 0)  # loaded, Calibrated, normal mode
+    assert ok_values(4) == (1, 3, 0, 1) and ok_values(4, tracking=False) == (1, 3, 0, 0)
+    assert ok_values(4, loaded=False, tracking=False) == (0, 3, 0, 0)
+    for bad in (0, 2, 5, True, "4", None):
+        with pytest.raises(VmcError, match="form"):
+            ok_values(bad)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("form", OK_FORMS)
+@pytest.mark.parametrize("tracking", [True, False])
+def test_every_ok_form_encodes_as_int32(form: int, tracking: bool) -> None:
+    values = ok_values(form, tracking=tracking)
+    dgram = encode_frame(random_bones(ARM_BONES), 1.5, ok=values)
+    ok = messages(dgram)[-2]
+    assert ok.address == "/VMC/Ext/OK" and ok.params == list(values)
+    assert type_tags(ok) == b"," + b"i" * form
+    assert dgram == encode_frame(random_bones(ARM_BONES), 1.5, ok=tuple(int(v) for v in values))
+    for bad in ((1, 1), (1, 3, 0, 1, 1)):
+        with pytest.raises(VmcError, match="OK"):
+            encode_frame(random_bones(ARM_BONES), 1.5, ok=bad)

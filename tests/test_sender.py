@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import socket
 import threading
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -15,7 +16,9 @@ from pythonosc.osc_server import ThreadingOSCUDPServer
 
 from armcap.protocol.bones import ARM_BONES, STANDARD_OFFSETS
 from armcap.protocol.encoding import VmcError, encode_frame
-from armcap.protocol.sender import VmcSender, parse_destination
+from armcap.protocol.bones import mirror_pose
+from armcap.protocol.presets import get_preset
+from armcap.protocol.sender import VmcSender, VmcStream, open_stream, parse_destination
 
 TIMEOUT = 5.0
 
@@ -154,3 +157,110 @@ def test_parse_destination_rejects(text: str) -> None:
 def test_bad_destinations_raise(dests: Any) -> None:
     with pytest.raises(VmcError):
         VmcSender(dests)
+
+
+def drain(sock: socket.socket, quiet: float = 0.3) -> list[tuple[float, bytes]]:
+    """Every datagram until ``quiet`` seconds pass without one: (arrival time, bytes)."""
+    out = []
+    sock.settimeout(quiet)
+    try:
+        while True:
+            data = sock.recv(65536)
+            out.append((time.perf_counter(), data))
+    except socket.timeout:
+        pass
+    return out
+
+
+def ok_params(data: bytes) -> list[int]:
+    return next(m.params for m in OscBundle(data) if m.address == "/VMC/Ext/OK")
+
+
+@pytest.mark.parametrize("form", [1, 3, 4])
+def test_ok_form_and_tracking_status(receiver: socket.socket, form: int) -> None:
+    with VmcSender([receiver.getsockname()], ok_form=form, root=True) as sender:
+        sender.send(arm_bones(), 0.0, tracking=True)
+        sender.send(arm_bones(), 0.1, tracking=False)
+        sender.send(arm_bones(), 0.2, ok=0)  # an explicit OK still wins
+        good, bad, explicit = (receiver.recv(65536) for _ in range(3))
+    expected = {1: ([1], [1]), 3: ([1, 3, 0], [1, 3, 0]), 4: ([1, 3, 0, 1], [1, 3, 0, 0])}[form]
+    assert (ok_params(good), ok_params(bad)) == expected
+    assert ok_params(explicit) == [0]
+    assert [m.address for m in OscBundle(good)][0] == "/VMC/Ext/Root/Pos"
+    with pytest.raises(VmcError, match="form"):
+        VmcSender([receiver.getsockname()], ok_form=2)
+
+
+def test_mirror_sends_the_mirror_image(receiver: socket.socket) -> None:
+    bones = arm_bones(4)
+    with VmcSender([receiver.getsockname()], mirror=True) as sender:
+        sender.send(bones, 0.0)
+        data = receiver.recv(65536)
+    assert data == encode_frame(mirror_pose(bones), 0.0)
+    got = {m.params[0]: m.params for m in OscBundle(data) if m.address == "/VMC/Ext/Bone/Pos"}
+    np.testing.assert_allclose(got["RightUpperArm"][4:], bones["LeftUpperArm"] * [1, -1, -1, 1], atol=1e-7)
+    np.testing.assert_allclose(got["RightUpperArm"][1:4], STANDARD_OFFSETS["RightUpperArm"], atol=1e-7)
+
+
+def test_stream_at_a_steady_rate_resends_the_latest_pose(receiver: socket.socket) -> None:
+    first, second = arm_bones(1), arm_bones(2)
+    with VmcStream(VmcSender([receiver.getsockname()], ok_form=4), rate=50.0) as stream:
+        time.sleep(0.1)
+        assert stream.packets_sent == 0  # nothing until a pose is given
+        assert stream.send(first, 123.0, tracking=True) == 0  # stored, sent by the thread
+        time.sleep(0.4)
+        stream.send(second, 124.0, tracking=False)
+        time.sleep(0.4)
+    got = drain(receiver)
+    assert stream.closed and 20 <= len(got) <= 60, len(got)  # about 40 at 50 Hz over 0.8 s
+    times = [next(m.params[0] for m in OscBundle(d) if m.address == "/VMC/Ext/T") for _, d in got]
+    assert all(b > a for a, b in zip(times, times[1:]))  # the stream's own clock, not the caller's
+    assert times[-1] < 2.0
+    poses = [encode_frame(first, 0.0), encode_frame(second, 0.0)]
+    kinds = []
+    for _, data in got:
+        end = data.index(b"/VMC/Ext/OK") - 4  # the bone messages, before OK's size prefix
+        assert data[:end] in (poses[0][:end], poses[1][:end])
+        kinds.append(0 if data[:end] == poses[0][:end] else 1)
+        assert ok_params(data) == [1, 3, 0, 1 - kinds[-1]]  # tracking status of the pose it carries
+    assert kinds == sorted(kinds) and kinds[0] == 0 and kinds[-1] == 1
+    assert np.median(np.diff(times)) == pytest.approx(0.02, abs=0.01)  # T is the send time
+
+
+def test_keepalive_while_the_pose_holds_still(receiver: socket.socket) -> None:
+    with VmcStream(VmcSender([receiver.getsockname()]), keepalive=0.1) as stream:
+        assert stream.send(arm_bones(), 10.0) > 0  # per frame: sent at once
+        time.sleep(0.55)
+    got = drain(receiver)
+    assert 4 <= len(got) <= 7, len(got)  # the frame, then about every 0.1 s
+    times = [next(m.params[0] for m in OscBundle(d) if m.address == "/VMC/Ext/T") for _, d in got]
+    assert times[0] == 10.0 and all(b > a for a, b in zip(times, times[1:]))
+    assert times[1] == pytest.approx(10.1, abs=0.05)
+    assert max(np.diff(times)) < 0.3  # VMagicMirror drops a source after 0.5 s
+    assert stream.resent == len(got) - 1
+
+
+def test_stream_refuses_bad_input(receiver: socket.socket) -> None:
+    for kwargs in ({"rate": 0.0}, {"rate": 5000.0}, {"keepalive": -1.0}):
+        with pytest.raises(VmcError):
+            VmcStream(VmcSender([receiver.getsockname()]), **kwargs)  # type: ignore[arg-type]
+    with VmcStream(VmcSender([receiver.getsockname()]), rate=30.0) as stream:
+        with pytest.raises(VmcError, match="unknown bone"):
+            stream.send({"LeftElbow": [0, 0, 0, 1]}, 0.0)  # refused in the caller's thread
+    with pytest.raises(VmcError, match="closed"):
+        stream.send(arm_bones(), 0.0)
+    stream.close()
+
+
+def test_open_stream_from_a_preset(receiver: socket.socket) -> None:
+    preset = get_preset("evmc4u").with_options(root=True, rate=100.0, mirror=True)
+    offsets = {k: v * 2 for k, v in STANDARD_OFFSETS.items()}
+    with open_stream([receiver.getsockname()], preset, offsets) as stream:
+        stream.send(arm_bones(), 0.0)
+        time.sleep(0.1)
+    data = drain(receiver)[-1][1]
+    msgs = list(OscBundle(data))
+    assert msgs[0].address == "/VMC/Ext/Root/Pos" and ok_params(data) == [1, 3, 0, 1]
+    bone = next(m for m in msgs if m.address == "/VMC/Ext/Bone/Pos")
+    assert bone.params[0] == "RightUpperArm"  # mirrored: the left arm goes first as the right
+    np.testing.assert_allclose(bone.params[1:4], 2 * STANDARD_OFFSETS["RightUpperArm"], atol=1e-6)
