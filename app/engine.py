@@ -22,13 +22,14 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Sequence
+from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from .calibration.file import Calibration
 from .detect import TrackingError
 from .errors import ArmcapError
+from .live import LiveError
 from .markers import MARKERS, RGB
 from .pipeline import REST_POSE, FrameResult, Pipeline
 from .sources import FrameSource
@@ -39,6 +40,8 @@ from .types import FloatArray, Image
 TPOSE_RETRY = 0.2
 #: Seconds with every marker lost in every camera after which tracking restarts from a T-pose.
 LOST_RESTART = 2.0
+#: Frames after tracking starts that the latency statistics leave out.
+WARM_FRAMES = 3
 #: Latencies kept for the median and 99th percentile.
 LATENCY_WINDOW = 600
 
@@ -126,6 +129,19 @@ def _source_status(source: FrameSource | None) -> str | None:
     return None if value is None else str(value)
 
 
+def _read(source: FrameSource) -> tuple[list[Image] | None, float]:
+    """The next pair and when it arrived (``perf_counter``): its capture time when the source stamps it."""
+    read_pair = getattr(source, "read_pair", None)
+    if read_pair is None:
+        images = source.read()
+        return images, time.perf_counter()
+    pair = read_pair()
+    if pair is None:
+        return None, time.perf_counter()
+    age = time.monotonic() - max(pair.times)  # live.FramePair stamps grabs with time.monotonic()
+    return list(pair.images), time.perf_counter() - max(age, 0.0)
+
+
 class Engine:
     """Runs a source through tracking (and, with a calibration, solving and VMC).
 
@@ -136,6 +152,10 @@ class Engine:
         calibration: the cameras' calibration, or None to track only.
         destinations: VMC ``(host, port)`` pairs.
         particles, sigma, seed: the trackers' settings (see :class:`armcap.tracker.Tracker`).
+        pipeline_options: more keyword arguments of :class:`armcap.pipeline.Pipeline`
+            (e.g. ``smoothing``, as :meth:`armcap.profiles.Profile.pipeline_options` gives).
+        sender_factory: opens the VMC sender for a list of destinations (anything
+            with ``send(bones, time)`` and ``close()``); :class:`VmcSender` by default.
         realtime: pace a finite source at its frame rate (default: finite sources are paced).
         loop: start a finite source over when it ends (otherwise the engine stops there).
         reopen_delay: seconds between attempts to open a failed source.
@@ -155,6 +175,8 @@ class Engine:
         particles: int = 1500,
         sigma: float = 30.0,
         seed: int = 0,
+        pipeline_options: Mapping[str, Any] | None = None,
+        sender_factory: Callable[[list[tuple[str, int]]], Any] | None = None,
         realtime: bool | None = None,
         loop: bool = True,
         reopen_delay: float = 0.5,
@@ -170,6 +192,9 @@ class Engine:
         self.colours = dict(colours)
         self.calibration = calibration
         self.particles, self.sigma, self.seed = int(particles), float(sigma), int(seed)
+        self.pipeline_options = {k: v for k, v in dict(pipeline_options or {}).items()
+                                 if k not in ("particles", "sigma", "seed")}
+        self.sender_factory = sender_factory
         self.realtime, self.loop, self.reopen_delay = realtime, bool(loop), float(reopen_delay)
         self._destinations = [tuple(d) for d in destinations]
         self._lock = threading.Lock()
@@ -316,7 +341,10 @@ class Engine:
                     period = 1.0 / source.fps if paced and source.fps > 0 else 0.0
                     frame, t0 = 0, time.perf_counter()
                 try:
-                    images = source.read()
+                    images, arrival = _read(source)
+                except LiveError as exc:  # the live source reopens its own cameras: read on
+                    self._set(error=str(exc), status="a camera is lost, reopening it")
+                    continue
                 except (ArmcapError, OSError) as exc:
                     self._set(error=f"{exc}; reopening", status="source lost, reopening")
                     source.close()
@@ -340,7 +368,9 @@ class Engine:
                 status = _source_status(source)
                 if status is not None:
                     self._set(source_status=status)
-                self._put(_Item(generation, frame, time.perf_counter(), list(images)), live)
+                if self._stats.error is not None and self._stats.status.startswith("a camera is lost"):
+                    self._set(error=None, status="tracking")
+                self._put(_Item(generation, frame, arrival, list(images)), live)
                 frame += 1
         finally:
             if source is not None:
@@ -361,7 +391,7 @@ class Engine:
     def _new_tracking(self) -> Pipeline | Tracker:
         if self.calibration is not None:
             pipeline = Pipeline(self.colours, self.calibration, particles=self.particles, sigma=self.sigma,
-                                seed=self.seed)
+                                seed=self.seed, **self.pipeline_options)
             if self.size is not None:
                 pipeline.check_size(self.size)
             return pipeline
@@ -370,7 +400,7 @@ class Engine:
     def _work_loop(self) -> None:
         sender = None
         worker: Pipeline | Tracker | None = None
-        generation, started, last_try, lost_since = -1, False, -np.inf, None
+        generation, started, last_try, lost_since, warm = -1, False, -np.inf, None, 0
         seq = 0
         try:
             while not self._stop.is_set():
@@ -407,7 +437,7 @@ class Engine:
                         self._set(status="the cameras' images cannot be tracked", error=str(exc))
                         self._publish(snap)
                         continue
-                    started, lost_since = True, None
+                    started, lost_since, warm = True, None, WARM_FRAMES
                     with self._lock:
                         self._history.clear()
                     self._set(status="tracking", error=None)
@@ -430,7 +460,10 @@ class Engine:
                     lost_since = None
                 tracked = result.tracked if result is not None else int((~state.lost).all(axis=0).sum())
                 with self._lock:
-                    self._latencies.append(done - item.arrival)
+                    if warm > 0:  # the frames right after a T-pose search waited on it: not the steady latency
+                        warm -= 1
+                    else:
+                        self._latencies.append(done - item.arrival)
                     self._done_times.append(done)
                     self._history.append((item.frame, state.points.copy(), state.confidence.copy()))
                     s = self._stats
@@ -475,7 +508,7 @@ class Engine:
                 self._set(error="no VMC destination set")
                 return None
             try:
-                return VmcSender(dests)  # type: ignore[arg-type]
+                return (self.sender_factory or VmcSender)(dests)  # type: ignore[arg-type]
             except ArmcapError as exc:
                 self._set(error=str(exc))
                 return None
@@ -492,3 +525,44 @@ def rest_result(frame: int = 0) -> FrameResult:
     return FrameResult(frame=frame, time=0.0, image=np.full((c, len(MARKERS), 2), np.nan),
                        position=np.full((len(MARKERS), 3), np.nan), confidence=np.zeros(len(MARKERS)),
                        bones={k: v.copy() for k, v in REST_POSE.items()})
+
+
+_SESSIONS: dict[tuple[str, int], Any] = {}
+
+
+def simulator_session(scenario: str = "slow", seed: int = 0) -> Any:
+    """The simulator session for (scenario, seed), made once per process (its renderers are costly)."""
+    key = (scenario, int(seed))
+    if key not in _SESSIONS:
+        from .sim import Session
+        _SESSIONS[key] = Session(scenario=scenario, seed=seed)
+    return _SESSIONS[key]
+
+
+def source_opener(cameras: Sequence[Any], *, scenario: str = "slow", seed: int = 0) -> Callable[[], FrameSource]:
+    """What an :class:`Engine` opens for two :class:`armcap.live.CameraConfig` (a profile's cameras).
+
+    Two ``"sim"`` cameras are the simulator (one session, made on first use,
+    played from its start each time); two video files are a frame-aligned
+    :class:`armcap.sources.VideoPair`; camera indices (or a mix) are a
+    :class:`armcap.live.LivePair`.
+
+    Raises:
+        EngineError: not two cameras, or the simulator paired with something else.
+    """
+    from .live import LivePair
+    from .sources import SimulatorSource, VideoPair
+
+    cams = list(cameras)
+    if len(cams) != 2:
+        raise EngineError(f"two cameras are needed, got {len(cams)}")
+    sims = [bool(getattr(c, "is_simulator", False)) for c in cams]
+    if any(sims):
+        if not all(sims):
+            raise EngineError("the simulator stands in for both cameras: choose it for the left and the right")
+        def open_sim() -> FrameSource:
+            return SimulatorSource(simulator_session(scenario, seed))
+        return open_sim
+    if all(getattr(c, "is_file", False) for c in cams):
+        return lambda: VideoPair([c.source for c in cams])
+    return lambda: LivePair(cams)

@@ -1,0 +1,112 @@
+"""The tray application: Start and Stop in its menu start and stop VMC at a real UDP receiver (offscreen)."""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pytestqt")
+
+from armcap import profiles  # noqa: E402
+from armcap.calibration.file import make_calibration  # noqa: E402
+from armcap.engine import simulator_session  # noqa: E402
+from armcap.live import CameraConfig  # noqa: E402
+from armcap.markers import REFERENCE_COLOURS, parse_colour  # noqa: E402
+
+SHOTS = os.environ.get("ARMCAP_SCREENSHOTS")
+
+
+def true_calibration(session):
+    """The simulator's own cameras as a calibration (the wizard's test makes one from the poses)."""
+    params = []
+    for cam in session.cameras:
+        p = cam.projection_matrix(session.unit)
+        params.append((p / p[2, 3]).reshape(-1)[:11])
+    return make_calibration(np.stack(params), [session.size] * 2, [0.0, 0.0], [16, 16], method="simulator")
+
+
+@pytest.fixture
+def receiver():
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.settimeout(0.05)
+    yield sock
+    sock.close()
+
+
+@pytest.fixture
+def sim_profile(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, receiver: socket.socket) -> profiles.Profile:
+    monkeypatch.setenv("ARMCAP_CONFIG_DIR", str(tmp_path / "config"))
+    port = receiver.getsockname()[1]
+    profile = profiles.Profile("Simulator", cameras=(CameraConfig("sim"), CameraConfig("sim")),
+                               colours={m: parse_colour(c) for m, c in REFERENCE_COLOURS.items()},
+                               vmc=profiles.VmcSettings([f"127.0.0.1:{port}"], "default"),
+                               particles=profiles.ParticleSettings(400, 30.0))
+    profiles.save_profile(profile)
+    profile.save_calibration(true_calibration(simulator_session()))
+    profiles.save_profile(profiles.Profile("Other"))
+    profiles.set_active("Simulator")
+    return profile
+
+
+def _count(sock: socket.socket, seconds: float, qtbot) -> int:
+    n, end = 0, time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        qtbot.wait(10)
+        while True:
+            try:
+                sock.recv(65536)
+                n += 1
+            except (socket.timeout, BlockingIOError):
+                break
+    return n
+
+
+def test_start_and_stop_in_the_menu_start_and_stop_vmc(qtbot, sim_profile, receiver) -> None:
+    from armcap.ui.tray import TrayController
+    controller = TrayController(use_tray=False)
+    qtbot.addWidget(controller.window)
+    names = [a.text() for a in controller.menu.actions() if a.text()]
+    for want in ("Start streaming", "Stop streaming", "Calibrate…", "Preview", "Profiles", "Settings…", "Quit"):
+        assert want in names
+    checked = [a.text() for a in controller.profiles_menu.actions() if a.isChecked()]
+    assert checked == ["Simulator"]
+    assert _count(receiver, 0.3, qtbot) == 0
+    assert "not streaming" in controller.tooltip()
+
+    controller.start_action.trigger()
+    qtbot.waitUntil(lambda: controller.stats().sent > 0, timeout=20000)
+    assert _count(receiver, 1.0, qtbot) > 5
+    controller.refresh()
+    tip = controller.tooltip()
+    assert "VMC → 127.0.0.1:" in tip and "fps" in tip and "/6 markers" in tip
+    assert not controller.start_action.isEnabled() and controller.stop_action.isEnabled()
+    if SHOTS:
+        controller.menu.adjustSize()
+        controller.menu.grab().save(os.path.join(SHOTS, "tray-menu.png"))
+        controller.window.grab().save(os.path.join(SHOTS, "tray-window.png"))
+
+    controller.stop_action.trigger()
+    _count(receiver, 0.3, qtbot)  # what was in flight
+    assert _count(receiver, 0.8, qtbot) == 0
+    assert controller.engine is None and "not streaming" in controller.tooltip()
+    assert controller.start_action.isEnabled()
+    controller.quit_action.trigger()
+
+
+def test_profiles_menu_switches_the_active_profile(qtbot, sim_profile) -> None:
+    from armcap.ui.tray import TrayController
+    controller = TrayController(use_tray=False)
+    qtbot.addWidget(controller.window)
+    other = next(a for a in controller.profiles_menu.actions() if a.text() == "Other")
+    other.trigger()
+    assert profiles.active_name() == "Other" and controller.profile.name == "Other"
+    assert [a.text() for a in controller.profiles_menu.actions() if a.isChecked()] == ["Other"]
+    controller.start_action.trigger()  # not calibrated: a warning, no engine
+    assert controller.engine is None and "Calibrate" in controller.last_warning
+    assert "not calibrated" in controller.tooltip()
