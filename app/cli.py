@@ -96,6 +96,52 @@ def _vmc_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None, help="mirror left and right")
 
 
+def _smoothing(text: str) -> tuple[float, float]:
+    from .smoothing import BETA
+    parts = text.split(",")
+    try:
+        values = [float(p) for p in parts]
+    except ValueError:
+        values = []
+    if len(values) not in (1, 2) or not values[0] > 0 or not all(v >= 0 and v != float("inf") for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r} is not MIN_CUTOFF[,BETA], e.g. 1.0 or 1.0,0.05 (Hz > 0, beta >= 0)")
+    return values[0], values[1] if len(values) == 2 else BETA
+
+
+def _seconds(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = -1.0
+    if not 0 <= value < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of seconds >= 0")
+    return value
+
+
+def _pose_options(p: argparse.ArgumentParser) -> None:
+    """How the arm rotations are solved, smoothed and held (armcap.solve, .smoothing, .hold)."""
+    from .hold import EASE, HOLD
+    p.add_argument("--arms", choices=("twist", "minimal"), default="twist",
+                   help="arm solution: twist = whole rotation, elbow a hinge (default); "
+                        "minimal = the paper's smallest rotations (eqs. 15-19), twist left free")
+    p.add_argument("--shoulders", action="store_true",
+                   help="also stream LeftShoulder/RightShoulder from the shoulder markers' rise and fall")
+    p.add_argument("--smooth", type=_smoothing, metavar="MIN_CUTOFF[,BETA]",
+                   help="One Euro filter on the 3D markers (off by default); MIN_CUTOFF in Hz, BETA per "
+                        "body unit (0.05); at 1.0,0.05 it lags arm motion by about 15 ms "
+                        "(18 ms at 100 units/s, 42 ms at 25; benchmarks/bench_solve.py)")
+    p.add_argument("--hold", type=_seconds, default=HOLD, metavar="SECONDS",
+                   help=f"a lost arm holds its last pose this long ({HOLD:g})")
+    p.add_argument("--ease", type=_seconds, default=EASE, metavar="SECONDS",
+                   help=f"then eases to rest (arms hanging) over this long ({EASE:g})")
+
+
+def pose_settings(args: argparse.Namespace) -> dict:
+    """The :class:`armcap.pipeline.Pipeline` keywords of :func:`_pose_options`."""
+    return {"method": args.arms, "shoulders": args.shoulders, "smoothing": args.smooth,
+            "hold": args.hold, "ease": args.ease}
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The ``armcap`` argument parser with its subcommands."""
     parser = _Parser(prog="armcap", description="Arm motion capture with two webcams and colour markers, streamed as VMC.")
@@ -122,6 +168,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="also stream each frame as VMC to HOST:PORT (repeat for several receivers)")
     proc.add_argument("--realtime", action="store_true", help="pace the VMC stream at the videos' frame rate")
     _vmc_options(proc)
+    _pose_options(proc)
     _tracking_options(proc)
 
     demo = sub.add_parser("demo", help="the whole pipeline on the simulated performer, streaming VMC")
@@ -131,6 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
                       help="where VMC goes (127.0.0.1:39539, or the preset's port); repeat for several receivers")
     demo.add_argument("--scenario", default="slow", help="simulator scenario (slow)")
     _vmc_options(demo)
+    _pose_options(demo)
     _tracking_options(demo)
 
     sim = sub.add_parser("simulate", help="write a simulated session: two videos, colours, pose frames, truth")

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 
 from .calibration.file import load_calibration, save_calibration
-from .cli import UsageError, _output_path
+from .cli import UsageError, _output_path, pose_settings
 from .live import stop_on_interrupt
 from .markers import load_colours
 from .motion import MotionWriter
@@ -81,7 +81,8 @@ def run_process(args: argparse.Namespace) -> int:
     sender = open_vmc(args, always=False)
     try:
         with open_pair([parse_spec(args.left), parse_spec(args.right)]) as pair:
-            pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
+            pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed,
+                                **pose_settings(args))
             pipeline.check_size(pair.size)
             with Progress("process", pair.n_frames) as progress, MotionWriter(out) as writer, \
                     stop_on_interrupt(pair):  # live cameras: Ctrl-C ends the recording, keeping it

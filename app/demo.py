@@ -11,6 +11,7 @@ import argparse
 import sys
 import time
 
+from .cli import pose_settings
 from .markers import parse_colour
 from .pipeline import Pipeline, calibrate_session
 from .protocol.sender import VmcStream
@@ -35,7 +36,8 @@ def run_headless(args: argparse.Namespace, sender: VmcStream) -> int:
     rms = ", ".join(f"{cam.rms_px:.2f} px" for cam in calib.cameras)
     print(f"armcap demo: calibrated (reprojection RMS {rms}); streaming VMC to "
           f"{where}", file=sys.stderr)
-    pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed)
+    pipeline = Pipeline(colours, calib, particles=args.particles, sigma=args.sigma, seed=args.seed,
+                        **pose_settings(args))
     period = 1.0 / session.fps
     start = last_status = time.perf_counter()
     frames_done = status_frames = 0
