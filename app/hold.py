@@ -12,7 +12,8 @@ Per bone, on frame times (seconds), with ``q`` the solved local rotation (nan
 Every turn is a slerp whose weight follows the smoothstep ``3u^2 - 2u^3``
 (zero speed at both ends), so nothing snaps: the shown rotation is
 continuous in time whatever the tracking does. A bone never solved since
-the start shows the rest pose.
+the start shows the rest pose; its first solve shows at once (at the start
+the T-pose the tracking starts from, which the motion file must show).
 
 The rest pose is a natural one, not the T-pose: upper arms hanging 80
 degrees down from the T-pose (10 degrees out from the sides, so the hands
@@ -173,7 +174,7 @@ class PoseHold:
         good = np.isfinite(q).all(axis=1)
         shown = self.shown
         # Bones coming back: ease in from what they showed.
-        returning = good & self._lost
+        returning = good & self._lost & np.isfinite(self._good_at)  # a first solve shows at once
         self._back_at[returning] = t if self.back > 0 else np.nan
         self._back_from[returning] = shown[returning]
         # Bones just lost: hold what they showed.

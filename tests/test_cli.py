@@ -294,3 +294,13 @@ def test_output_folder_missing(session_dir, session_info, tmp_path):
 
 def test_unknown_command():
     assert_one_line_error(armcap("fly"), "invalid choice")
+
+
+@pytest.mark.parametrize("option, value", [("--smooth", "0"), ("--smooth", "1,x"), ("--smooth", "1,2,3"),
+                                           ("--hold", "-1"), ("--ease", "inf"), ("--arms", "best")])
+def test_bad_pose_options(option, value, tmp_path):
+    out = tmp_path / "m.jsonl"
+    r = armcap("process", "--left", "a.mp4", "--right", "b.mp4", "--colors", "c.json", "--calibration", "d.json",
+               "--out", out, option, value)
+    assert_one_line_error(r, f"argument {option}")
+    assert not out.exists()

@@ -63,7 +63,7 @@ def test_ease_back_in_when_found_again() -> None:
     assert _angle(out[89], q[90, 0]) > 10.0  # the live pose was far
     # After 0.5 s it shows the live pose exactly.
     np.testing.assert_allclose(out[90 + 15:], q[90 + 15:, 0], atol=1e-12)
-    step = _angle(out[21:], out[20:-1])  # after the first 0.5 s (eased in from rest at the start)
+    step = _angle(out[1:], out[:-1])
     live_step = 10.0 * DT
     assert step.max() < 1.5 * (_angle(out[89], q[90, 0]) * DT / 0.5) + live_step + 1e-6
 
@@ -74,7 +74,7 @@ def test_lost_again_while_easing_in_holds_what_it_showed() -> None:
     hold = PoseHold(["LeftUpperArm"], hold=1.0, ease=1.0, back=0.5)
     out = hold.apply(t, q)[:, 0]
     np.testing.assert_allclose(out[65:65 + 30], np.broadcast_to(out[64], (30, 4)), atol=1e-12)
-    assert _angle(out[21:], out[20:-1]).max() < 3.0
+    assert _angle(out[1:], out[:-1]).max() < 3.0
 
 
 def test_never_solved_shows_rest_and_bones_are_independent() -> None:
@@ -85,9 +85,9 @@ def test_never_solved_shows_rest_and_bones_are_independent() -> None:
     out = hold.apply(t, q)
     np.testing.assert_allclose(out[:, 0], np.broadcast_to(REST_POSE["LeftLowerArm"], (10, 4)))
     np.testing.assert_allclose(out[:, 1], q[:, 1])
-    # A bone first found eases in from rest (default back > 0): no snap at the start either.
+    # A bone's first solve shows at once (the session's T-pose), also with back > 0.
     out = PoseHold(["RightUpperArm"]).apply(t, q[:, 1:])
-    np.testing.assert_allclose(out[0, 0], REST_POSE["RightUpperArm"], atol=1e-12)
+    np.testing.assert_allclose(out[:, 0], q[:, 1], atol=1e-12)
 
 
 def test_chunks_equal_one_call() -> None:
