@@ -102,6 +102,9 @@ HINGE_AXES.setflags(write=False)
 #: (2, 3) float: the axis each shoulder bone raises about (left -Z, right +Z: outer end up).
 SHOULDER_AXES: FloatArray = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
 SHOULDER_AXES.setflags(write=False)
+#: Body units the shoulder markers may be apart for a torso frame (calibrated: 100). Further
+#: off, one of them is on the wrong blob, and every arm rotation would be wrong with it.
+SHOULDER_WIDTHS = (60.0, 140.0)
 #: Body units from the midline to a shoulder marker: the lever a shoulder's rise turns.
 SHOULDER_REACH = 50.0
 #: Degrees the shoulder bones may turn (down, up).
@@ -197,10 +200,16 @@ def torso_frame(points: npt.ArrayLike) -> FloatArray:
 
     Returns:
         (..., 3, 3) rotation whose columns are the torso's X, Y, Z; nan when a
-        shoulder is nan, the shoulders coincide or the shoulder line is vertical.
+        shoulder is nan, the shoulder line is vertical, or the shoulders are
+        not :data:`SHOULDER_WIDTHS` apart (a marker on the wrong blob: the
+        calibrated width is 100).
     """
     p = _points(points)
-    x = _unit(p[..., LEFT_SHOULDER, :] - p[..., RIGHT_SHOULDER, :])
+    line = p[..., LEFT_SHOULDER, :] - p[..., RIGHT_SHOULDER, :]
+    width = np.linalg.norm(line, axis=-1, keepdims=True)
+    with np.errstate(invalid="ignore"):
+        line = np.where((width >= SHOULDER_WIDTHS[0]) & (width <= SHOULDER_WIDTHS[1]), line, np.nan)
+    x = _unit(line)
     y = _unit(_UP - np.sum(x * _UP, axis=-1, keepdims=True) * x)
     frame = np.stack([x, y, _cross(x, y)], axis=-1)
     return np.where(np.isfinite(frame).all(axis=(-2, -1), keepdims=True), frame, np.nan)

@@ -240,6 +240,11 @@ def test_missing_markers_give_nan_bones(method: str) -> None:
     p = POSE_TARGETS[0].copy()
     p[LEFT_SHOULDER] = p[RIGHT_SHOULDER] + [0, 100, 0]  # vertical shoulder line
     assert np.isnan(torso_frame(p)).all()
+    p = POSE_TARGETS[0].copy()
+    p[RIGHT_SHOULDER] = [316, -232, -6548]  # a shoulder triangulated from a wrong blob (seen in a session)
+    assert np.isnan(torso_frame(p)).all() and all(np.isnan(q).all() for q in solve_arms(p, method).values())
+    p[RIGHT_SHOULDER] = [-10, 0, 0]  # 60 apart: still a torso
+    assert np.isfinite(torso_frame(p)).all()
 
 
 def test_batch_matches_single_frames() -> None:
@@ -395,7 +400,7 @@ def test_shoulders_parenting() -> None:
     np.testing.assert_allclose(bone_directions(q), segment_directions(p), atol=1e-9)
     np.testing.assert_allclose(shoulder_rotations(POSE_TARGETS[0]), [[0, 0, 0, 1], [0, 0, 0, 1]], atol=1e-15)
     big = POSE_TARGETS[0].copy()
-    big[LEFT_SHOULDER, 1] = 500.0
+    big[LEFT_SHOULDER, 1] = 60.0  # atan2(60, 50) = 50 degrees: limited
     assert shoulder_rotations(big)[0, 2] == pytest.approx(-np.sin(np.radians(SHOULDER_LIMITS[1]) / 2))
     assert np.allclose(quaternion_conjugate(s[:, 0])[:, :3], -s[:, 0, :3])
 
