@@ -1,0 +1,137 @@
+"""Tracking on the issue-3 simulator scenarios, per scenario, against the truth.
+
+Run: ``nice python benchmarks/bench_scenarios.py [--scenario crossing hide ...] [--seconds S]
+[--seeds 0 1] [--json]``
+
+For each scenario (default: crossing, hide, clap, punch, distractor,
+lighting) and seed it simulates the session once (cached in
+benchmarks/out/<scenario>-s<seed>[-<S>s]/; delete the folder after changing
+the scenario), runs ``armcap calibrate`` and ``armcap process`` on its two
+videos as a user would (falling back to ``--poses-only`` when calibrate
+refuses to refine from the scenario's free motion; the row says which), and
+scores the motion file (armcap.evaluate):
+
+- within 15 px: the worst (camera, marker) track's fraction of its visible
+  frames with the estimate within 15 px of the truth, and how many of the 12
+  tracks are below 99%;
+- swaps: the longest run of frames in which an estimate sits nearer another
+  visible marker's truth than its own (and > 15 px from its own), and how
+  many such runs last more than 5 frames;
+- re-acquire: after each hiding of 3+ frames, the frames from the marker's
+  return until the estimate is within 15 px: the most, and how many took
+  more than 5;
+- 3D: upper-arm and forearm direction error median and 95th percentile and
+  elbow-angle error median over the free motion (after the poses);
+- hidden reported: the fraction of hidden (track, frame)s for which the
+  motion file still has an image point (honest confidence: should be low).
+
+Prints a Markdown table (or JSON with ``--json``) and writes
+benchmarks/out/scenarios.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(__file__))
+
+from common import OUT, calibrate, load_motion, process, session_info, simulated  # noqa: E402
+
+from armcap.evaluate import identity_swaps, reacquisition, runs, scenario_metrics  # noqa: E402
+from armcap.markers import MARKERS  # noqa: E402
+
+SCENARIOS = ("crossing", "hide", "clap", "punch", "distractor", "lighting")
+CAMERAS = ("left", "right")
+
+
+def _where(c: int, m: int, frame: int) -> str:
+    return f"{CAMERAS[c]}:{MARKERS[m]}@{frame}"
+
+
+def run(scenario: str, seed: int, seconds: float | None) -> dict:
+    """Simulate (cached), calibrate, process and score one session."""
+    folder = simulated(scenario, seed, seconds)
+    info = session_info(folder)
+    t0 = time.perf_counter()
+    how = "refined"
+    try:
+        try:
+            calib = calibrate(folder)
+        except AssertionError:  # refused or impossible (armcap said why on stderr): the paper's pose-only DLT
+            how = "poses-only"
+            calib = calibrate(folder, ["--poses-only"])
+        t1 = time.perf_counter()
+        image, position, _ = load_motion(process(folder, calib))
+    except AssertionError as exc:
+        return {"scenario": scenario, "seed": seed, "error": str(exc)}
+    t2 = time.perf_counter()
+    truth = np.load(folder / "truth.npz")
+    timage, visible = truth["image"], truth["visible"].astype(bool)
+    start, end = info["motion_range"]
+    out: dict = {"scenario": scenario, "seed": seed, "frames": int(len(image)), "calibration": how,
+                 "calibrate_s": round(t1 - t0, 1), "process_s": round(t2 - t1, 1)}
+    out.update(scenario_metrics(image, timage, visible, position[start:end], truth["points3d"][start:end]))
+    # where the worst happens, for whoever improves the tracker
+    swaps = identity_swaps(image, timage, visible)
+    if swaps.longest.max() > 0:
+        c, m = np.unravel_index(int(np.argmax(swaps.longest)), swaps.longest.shape)
+        starts, lengths = runs(swaps.swapped[:, c, m])
+        out["swap_longest_at"] = _where(int(c), int(m), int(starts[np.argmax(lengths)]))
+    back = reacquisition(image, timage, visible)
+    if len(back.frames):
+        c, m, frame, _ = back.events[int(np.argmax(back.frames))]
+        out["reacquire_max_at"] = _where(int(c), int(m), int(frame))
+    return out
+
+
+def _pct(x: float) -> str:
+    return "-" if not np.isfinite(x) else f"{100 * x:.1f}%"
+
+
+def table(rows: list[dict]) -> str:
+    """The Markdown table of the rows."""
+    lines = ["| scenario | seed | calibration | worst within 15 px | tracks < 99% | longest swap (frames) | swaps > 5 frames | "
+             "max re-acquire (frames) | re-acquire > 5 | direction median | direction p95 | elbow median | "
+             "hidden reported |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['scenario']} | {r['seed']} | {r['error']} |" + " |" * 10)
+            continue
+        lines.append(
+            f"| {r['scenario']} | {r['seed']} | {r['calibration']} | {_pct(r['within_worst'])} ({r['within_worst_track']}) | "
+            f"{r['tracks_below_99']}/12 | {r['swap_longest']} | {r['swaps_long']} | "
+            f"{r['reacquire_max']} (of {r['reacquire_events']} returns) | {r['reacquire_late']} | "
+            f"{r['direction_median']:.2f} deg | {r['direction_p95']:.2f} deg | {r['elbow_median']:.2f} deg | "
+            f"{_pct(r['hidden_reported'])} |")
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", nargs="*", default=list(SCENARIOS), help="scenario names (default: all six)")
+    parser.add_argument("--seconds", type=float, default=None, help="session length (default: the scenario's, 45 s)")
+    parser.add_argument("--seeds", type=int, nargs="*", default=[0])
+    parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    args = parser.parse_args()
+    rows = [run(name, seed, args.seconds) for name in args.scenario for seed in args.seeds]
+    OUT.mkdir(parents=True, exist_ok=True)
+    (OUT / "scenarios.json").write_text(json.dumps(rows, indent=2) + "\n")
+    if args.json:
+        print(json.dumps(rows, indent=2))
+        return
+    print(table(rows))
+    for r in rows:
+        where = [f"{k}={r[k]}" for k in ("swap_longest_at", "reacquire_max_at") if k in r]
+        if where:
+            print(f"{r['scenario']}-s{r['seed']}: " + ", ".join(where))
+
+
+if __name__ == "__main__":
+    main()
