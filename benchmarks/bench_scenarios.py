@@ -25,8 +25,8 @@ scores the motion file (armcap.evaluate):
 - hidden reported: the fraction of hidden (track, frame)s for which the
   motion file still has an image point (honest confidence: should be low).
 
-Prints a Markdown table (or JSON with ``--json``) and writes
-benchmarks/out/scenarios.json.
+Prints a Markdown table (or JSON with ``--json``) and keeps every row run
+so far in benchmarks/out/scenarios.json (``--report`` prints them all).
 """
 
 from __future__ import annotations
@@ -119,10 +119,21 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=None, help="session length (default: the scenario's, 45 s)")
     parser.add_argument("--seeds", type=int, nargs="*", default=[0])
     parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    parser.add_argument("--report", action="store_true",
+                        help="run nothing: print every row saved in benchmarks/out/scenarios.json")
     args = parser.parse_args()
-    rows = [run(name, seed, args.seconds) for name in args.scenario for seed in args.seeds]
-    OUT.mkdir(parents=True, exist_ok=True)
-    (OUT / "scenarios.json").write_text(json.dumps(rows, indent=2) + "\n")
+    saved = OUT / "scenarios.json"
+    old = json.loads(saved.read_text()) if saved.exists() else []
+    if args.report:
+        rows = old
+    else:
+        rows = [run(name, seed, args.seconds) for name in args.scenario for seed in args.seeds]
+        for r in rows:
+            r["seconds"] = args.seconds
+        keys = {(r["scenario"], r["seed"], r["seconds"]) for r in rows}
+        merged = [r for r in old if (r["scenario"], r["seed"], r.get("seconds")) not in keys] + rows
+        OUT.mkdir(parents=True, exist_ok=True)
+        saved.write_text(json.dumps(merged, indent=2) + "\n")  # every row run so far, newest last
     if args.json:
         print(json.dumps(rows, indent=2))
         return

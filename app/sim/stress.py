@@ -5,7 +5,8 @@ defaults to 45 s (the benchmark's length: 9 s of calibration poses, then 36 s
 of the scenario) and works short (``seconds=12``) for tests: the events
 come every few seconds. Hand targets are world metres in a left arm's torso
 frame (the right arm's mirrored), reached exactly for the session's
-performer by :func:`armcap.sim.reach.reach`.
+performer by :func:`armcap.sim.reach.reach`. ``elbows`` (elbow flexion with
+the upper arm in many orientations) lives here too.
 """
 
 from __future__ import annotations
