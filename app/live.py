@@ -13,29 +13,29 @@ until it comes back; nothing has to be restarted. While a camera is gone,
 :meth:`LivePair.read` waits up to its timeout for it and then raises
 :class:`CameraLost`, which a caller catches to show the state and retry.
 
-:class:`LivePair` is a :class:`armcap.sources.FrameSource`.
+:class:`LivePair` is a :class:`armcap.sources.FrameSource`. Camera settings
+and the opener are in :mod:`armcap.cameras`, the pairing rules in
+:mod:`armcap.pairing`, the status snapshots in :mod:`armcap.live_status`;
+all are re-exported here.
 """
 
 from __future__ import annotations
 
 import contextlib
-import enum
-import os
 import signal
-import sys
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
-from typing import Callable, Iterator, Sequence
+from typing import Iterator, Sequence
 
 import cv2
 
+from .cameras import CameraConfig, CameraInfo, CameraSpec, Opener, fourcc_text, list_cameras, open_camera
+from .live_status import CameraState, CameraStatus, LiveStatus
+from .pairing import FramePair, FramePairer
 from .sources import SourceError
 from .types import Image
-
-#: What a profile or the command line names a camera by: an index, a video file, or "sim".
-CameraSpec = int | str
 
 
 class LiveError(SourceError):
@@ -54,299 +54,6 @@ class CameraLost(LiveError):
         super().__init__(message)
         self.camera = camera
         self.status = status
-
-
-@dataclass(frozen=True)
-class CameraConfig:
-    """How to open one camera.
-
-    Attributes:
-        source: a camera index (``0``), a video file path, or ``"sim"`` (the
-            simulator; not opened by this module: use
-            :class:`armcap.sources.SimulatorSource`).
-        width, height: the resolution to ask for (None: the camera's own).
-        fps: the frame rate to ask for (None: the camera's own). A video file
-            is paced at this rate, or at its own when None.
-        mjpg: ask for MJPG (lets USB 2 cameras give 30 fps at 720p and more).
-        backend: an OpenCV ``cv2.CAP_*`` backend for camera indices.
-    """
-
-    source: CameraSpec = 0
-    width: int | None = 640
-    height: int | None = 480
-    fps: float | None = 30.0
-    mjpg: bool = True
-    backend: int = cv2.CAP_ANY
-
-    def __post_init__(self) -> None:
-        if isinstance(self.source, bool) or not isinstance(self.source, (int, str)):
-            raise ValueError(f"camera source must be an index, a path or 'sim', got {self.source!r}")
-        if isinstance(self.source, int) and self.source < 0:
-            raise ValueError(f"camera index must be 0 or more, got {self.source}")
-        for name in ("width", "height"):
-            value = getattr(self, name)
-            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value <= 0):
-                raise ValueError(f"camera {name} must be a positive whole number or None, got {value!r}")
-        if self.fps is not None and not (0 < float(self.fps) < 1000):
-            raise ValueError(f"camera fps must be a positive number or None, got {self.fps!r}")
-
-    @property
-    def is_file(self) -> bool:
-        """True for a video file standing in for a camera."""
-        return isinstance(self.source, str) and self.source != "sim"
-
-    @property
-    def is_simulator(self) -> bool:
-        return self.source == "sim"
-
-    def describe(self) -> str:
-        """``"camera 0"`` or ``"video 'left.mp4'"``, as messages name it."""
-        return f"camera {self.source}" if isinstance(self.source, int) else f"video {os.fspath(self.source)!r}"
-
-
-class CameraState(str, enum.Enum):
-    """Where a camera is: being opened, delivering, lost (waiting to retry), or closed."""
-
-    OPENING = "opening"
-    OPEN = "open"
-    FAILED = "failed"
-    REOPENING = "reopening"
-    CLOSED = "closed"
-
-
-@dataclass(frozen=True)
-class CameraStatus:
-    """A snapshot of one camera.
-
-    Attributes:
-        slot: 0 (left) or 1 (right).
-        name: as messages name it (``"camera 0"``).
-        state: see :class:`CameraState`; ``FAILED`` waits for the next retry,
-            ``REOPENING`` is trying now.
-        width, height, fps, fourcc: what the camera actually gives (read
-            back after asking), or 0 / ``""`` before it first opened.
-        fps_measured: frames per second over the last ~second of grabs.
-        frames: frames grabbed since the start.
-        paired: frames that went into a pair.
-        dropped: frames of pairs overwritten before being read.
-        unpaired: frames with no partner within the tolerance.
-        reopens: how many times the camera was opened again after a loss.
-        last_error: the last failure, or None.
-        last_frame: ``time.monotonic()`` of the last grab, or None.
-    """
-
-    slot: int
-    name: str
-    state: CameraState
-    width: int = 0
-    height: int = 0
-    fps: float = 0.0
-    fourcc: str = ""
-    fps_measured: float = 0.0
-    frames: int = 0
-    paired: int = 0
-    dropped: int = 0
-    unpaired: int = 0
-    reopens: int = 0
-    last_error: str | None = None
-    last_frame: float | None = None
-
-    @property
-    def ok(self) -> bool:
-        return self.state is CameraState.OPEN
-
-
-@dataclass(frozen=True)
-class LiveStatus:
-    """A snapshot of both cameras and the pairing.
-
-    Attributes:
-        cameras: one :class:`CameraStatus` per camera, left first.
-        pairs: frame pairs delivered by :meth:`LivePair.read`.
-        tolerance: the pairing tolerance in seconds.
-        last_skew: capture-time difference of the last pair made, seconds.
-    """
-
-    cameras: tuple[CameraStatus, ...]
-    pairs: int
-    tolerance: float
-    last_skew: float | None = None
-
-    @property
-    def all_open(self) -> bool:
-        return all(cam.ok for cam in self.cameras)
-
-    def summary(self) -> str:
-        """One line for a tooltip or a log: state, fps, dropped and unpaired per camera."""
-        parts = [
-            f"{c.name} {c.state.value} {c.fps_measured:.0f} fps, {c.dropped} dropped, {c.unpaired} unpaired"
-            for c in self.cameras
-        ]
-        return "; ".join(parts)
-
-    def __str__(self) -> str:
-        return self.summary()
-
-
-@dataclass
-class FramePair:
-    """Two frames that were captured together.
-
-    Attributes:
-        images: one BGR ``(h, w, 3) uint8`` image per camera, left first.
-        times: each frame's ``time.monotonic()`` at grab.
-        index: the pair's number since the start (0, 1, ...; gaps where pairs were dropped).
-    """
-
-    images: list[Image]
-    times: tuple[float, ...]
-    index: int
-
-    @property
-    def time(self) -> float:
-        """The later of the two capture times (when the pair was complete)."""
-        return max(self.times)
-
-    @property
-    def skew(self) -> float:
-        return max(self.times) - min(self.times)
-
-
-@dataclass
-class _Counts:
-    frames: int = 0
-    paired: int = 0
-    dropped: int = 0
-    unpaired: int = 0
-
-
-class FramePairer:
-    """Pairs two streams of time-stamped frames (not thread-safe; :class:`LivePair` locks it).
-
-    A frame pairs with the other stream's frame nearest in time if that is
-    within ``tolerance``; frames are paired as soon as both are in, which is
-    the nearest pairing when ``tolerance`` is at most half of each stream's
-    frame period. A frame that no later frame of the other stream can come
-    within ``tolerance`` of is unpaired. Pairs wait in a queue of ``depth``;
-    a pair pushed out of a full queue counts as dropped for both cameras.
-
-    Args:
-        tolerance: the largest capture-time difference of a pair, seconds.
-        depth: pairs kept for the reader (1: always the newest).
-        backlog: frames one stream may hold while waiting for the other.
-    """
-
-    def __init__(self, tolerance: float, depth: int = 2, backlog: int = 8) -> None:
-        if not tolerance > 0:
-            raise ValueError(f"tolerance must be positive, got {tolerance!r}")
-        if depth < 1 or backlog < 1:
-            raise ValueError("depth and backlog must be at least 1")
-        self.tolerance = float(tolerance)
-        self.backlog = backlog
-        self.pending: tuple[deque[tuple[float, Image]], ...] = (deque(), deque())
-        self.pairs: deque[FramePair] = deque(maxlen=depth)
-        self.counts = (_Counts(), _Counts())
-        self.made = 0
-        self.last_skew: float | None = None
-
-    def push(self, camera: int, t: float, image: Image) -> None:
-        """Add camera ``camera``'s frame grabbed at ``t`` and pair what can be paired."""
-        self.counts[camera].frames += 1
-        queue = self.pending[camera]
-        if queue and t < queue[-1][0]:
-            raise ValueError(f"camera {camera}: time stamps must increase")
-        queue.append((t, image))
-        while len(queue) > self.backlog:
-            queue.popleft()
-            self.counts[camera].unpaired += 1
-        self._match()
-
-    def _drop_unpaired(self, camera: int) -> None:
-        self.pending[camera].popleft()
-        self.counts[camera].unpaired += 1
-
-    def _match(self) -> None:
-        a, b = self.pending
-        tol = self.tolerance
-        while a and b:
-            ta, tb = a[0][0], b[0][0]
-            if ta < tb - tol:
-                self._drop_unpaired(0)  # every later frame of b is later still
-            elif tb < ta - tol:
-                self._drop_unpaired(1)
-            elif len(a) > 1 and abs(a[1][0] - tb) < abs(ta - tb):
-                self._drop_unpaired(0)  # a's next frame is nearer to b's
-            elif len(b) > 1 and abs(b[1][0] - ta) < abs(tb - ta):
-                self._drop_unpaired(1)
-            else:
-                (ta, ia), (tb, ib) = a.popleft(), b.popleft()
-                if len(self.pairs) == self.pairs.maxlen:
-                    for c in self.counts:
-                        c.dropped += 1
-                        c.paired -= 1
-                self.pairs.append(FramePair([ia, ib], (ta, tb), self.made))
-                self.made += 1
-                self.last_skew = abs(ta - tb)
-                for c in self.counts:
-                    c.paired += 1
-
-    def pop(self) -> FramePair | None:
-        """The oldest pair waiting, or None."""
-        return self.pairs.popleft() if self.pairs else None
-
-    def flush(self, camera: int) -> None:
-        """Count every frame ``camera`` holds as unpaired (its partner's camera was lost)."""
-        while self.pending[camera]:
-            self._drop_unpaired(camera)
-
-
-def _fourcc_text(value: float) -> str:
-    code = int(value)
-    text = "".join(chr((code >> (8 * i)) & 0xFF) for i in range(4))
-    return text if text.isprintable() and text.strip() else ""
-
-
-def open_camera(config: CameraConfig) -> cv2.VideoCapture:
-    """The default opener: ``cv2.VideoCapture`` of an index (with its settings) or of a file.
-
-    For a camera index it asks for MJPG first (where ``config.mjpg``), then
-    the resolution and frame rate; the camera may give something else, which
-    :class:`LivePair` reads back.
-
-    Raises:
-        SourceError: the camera or file cannot be opened, or ``source`` is "sim".
-    """
-    if config.is_simulator:
-        raise SourceError("the simulator is not a camera: use armcap.sources.SimulatorSource")
-    if config.is_file:
-        path = os.fspath(config.source)
-        if not os.path.isfile(path):
-            raise SourceError(f"video {path!r} does not exist")
-        cap = cv2.VideoCapture(path)
-        if not cap.isOpened():
-            raise SourceError(f"video {path!r} could not be opened")
-        return cap
-    index = int(config.source)
-    if sys.platform.startswith("linux") and config.backend in (cv2.CAP_ANY, cv2.CAP_V4L2) \
-            and not os.path.exists(f"/dev/video{index}"):
-        raise SourceError(f"{config.describe()} could not be opened")  # no device: say so at once, quietly
-    cap = cv2.VideoCapture(index, config.backend)
-    if not cap.isOpened():
-        cap.release()
-        raise SourceError(f"{config.describe()} could not be opened")
-    if config.mjpg:
-        cap.set(cv2.CAP_PROP_FOURCC, cv2.VideoWriter_fourcc(*"MJPG"))
-    if config.width:
-        cap.set(cv2.CAP_PROP_FRAME_WIDTH, config.width)
-    if config.height:
-        cap.set(cv2.CAP_PROP_FRAME_HEIGHT, config.height)
-    if config.fps:
-        cap.set(cv2.CAP_PROP_FPS, float(config.fps))
-    cap.set(cv2.CAP_PROP_BUFFERSIZE, 1)  # where supported: the newest frame, not a stale one
-    return cap
-
-
-Opener = Callable[[CameraConfig], cv2.VideoCapture]
 
 
 @dataclass
@@ -375,7 +82,9 @@ class LivePair:
     ``read()`` waits up to ``timeout`` for it to come back and then raises
     :class:`CameraLost`; when both are open but nothing pairs within
     ``timeout`` it raises :class:`LiveError`. Both are recoverable: call
-    ``read()`` again.
+    ``read()`` again (the same object: do not close it). A video file plays
+    in a loop at its frame rate, like a camera that never ends (read a file
+    once with :class:`armcap.sources.VideoPair`).
 
     Args:
         cameras: the left and the right :class:`CameraConfig`.
@@ -465,7 +174,7 @@ class LivePair:
         fps = float(reported) if reported and 0 < reported < 1000 else float(cam.config.fps or 30.0)
         if cam.config.is_file and cam.config.fps:
             fps = float(cam.config.fps)
-        fourcc = _fourcc_text(cap.get(cv2.CAP_PROP_FOURCC))
+        fourcc = fourcc_text(cap.get(cv2.CAP_PROP_FOURCC))
         with self._lock:
             cam.capture = cap
             cam.width, cam.height, cam.fps, cam.fourcc = width, height, fps, fourcc
@@ -503,10 +212,7 @@ class LivePair:
                     failures += 1
                     self._stopping.wait(min(wait, self.retry))
                     continue
-                failures = 0
-                due = time.monotonic()
-                with self._lock:
-                    self._lock.notify_all()
+                failures, period, due = 0, 1.0 / cam.fps, time.monotonic()
             if cam.config.is_file:  # a file stands in for a camera: one frame per period
                 delay = due - time.monotonic()
                 if delay > 0 and self._stopping.wait(delay):
@@ -522,11 +228,13 @@ class LivePair:
                 break
             if not ok or frame is None or frame.shape[1] != cam.width or frame.shape[0] != cam.height:
                 cap.release()
+                ended = cam.config.is_file and (not ok or frame is None)  # a file plays again from the start
                 with self._lock:
                     cam.capture = None
-                    cam.state = CameraState.FAILED
-                    cam.last_error = (f"{cam.config.describe()} stopped delivering frames" if not ok or frame is None
-                                      else f"{cam.config.describe()} changed frame size")
+                    cam.state = CameraState.REOPENING if ended else CameraState.FAILED
+                    if not ended:
+                        cam.last_error = (f"{cam.config.describe()} changed frame size" if ok and frame is not None
+                                          else f"{cam.config.describe()} stopped delivering frames")
                     self.pairer.flush(1 - cam.slot)
                     self._lock.notify_all()
                 continue
@@ -678,72 +386,8 @@ def stop_on_interrupt(source: object) -> Iterator[None]:
         signal.signal(signal.SIGINT, previous)
 
 
-@dataclass(frozen=True)
-class CameraInfo:
-    """A camera found by :func:`list_cameras`.
-
-    Attributes:
-        index: what ``CameraConfig.source`` takes.
-        name: the device's name where the system tells it (Linux), else ``"camera N"``.
-        width, height, fps: what it gives by default.
-    """
-
-    index: int
-    name: str
-    width: int
-    height: int
-    fps: float
-
-
-def _linux_devices(limit: int) -> list[int] | None:
-    """Indices of /dev/videoN on Linux (None elsewhere): only these can open."""
-    if not sys.platform.startswith("linux"):
-        return None
-    found = []
-    for i in range(limit):
-        if os.path.exists(f"/dev/video{i}"):
-            found.append(i)
-    return found
-
-
-def _linux_name(index: int) -> str | None:
-    try:
-        with open(f"/sys/class/video4linux/video{index}/name", encoding="utf-8") as fh:
-            return fh.read().strip() or None
-    except OSError:
-        return None
-
-
-def list_cameras(limit: int = 8, backend: int = cv2.CAP_ANY) -> list[CameraInfo]:
-    """The cameras that open among indices ``0 .. limit - 1``.
-
-    On Linux only indices with a ``/dev/videoN`` are tried (a machine with no
-    camera answers at once); elsewhere each index is opened in turn, which
-    can take a moment per index on some backends.
-
-    Args:
-        limit: how many indices to try.
-        backend: the ``cv2.CAP_*`` backend.
-    """
-    candidates = _linux_devices(limit)
-    indices = range(limit) if candidates is None else candidates
-    found = []
-    for index in indices:
-        cap = cv2.VideoCapture(index, backend)
-        try:
-            if not cap.isOpened():
-                continue
-            w, h = int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)), int(cap.get(cv2.CAP_PROP_FRAME_HEIGHT))
-            if w <= 0 or h <= 0:
-                continue  # a metadata node of a V4L2 camera
-            fps = float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
-            found.append(CameraInfo(index, _linux_name(index) or f"camera {index}", w, h, fps))
-        finally:
-            cap.release()
-    return found
-
-
 __all__ = [
-    "CameraConfig", "CameraInfo", "CameraLost", "CameraState", "CameraStatus", "FramePair", "FramePairer",
-    "LiveError", "LivePair", "LiveStatus", "list_cameras", "open_camera", "open_live", "stop_on_interrupt",
+    "CameraConfig", "CameraInfo", "CameraLost", "CameraSpec", "CameraState", "CameraStatus", "FramePair",
+    "FramePairer", "LiveError", "LivePair", "LiveStatus", "Opener", "list_cameras", "open_camera", "open_live",
+    "stop_on_interrupt",
 ]
