@@ -89,7 +89,7 @@ class EngineStats:
         latency_ms: median ms from a pair's arrival to its bundle sent (or processed).
         latency_p99_ms: 99th percentile of the same.
         frames: pairs processed; sent: bundles sent; dropped: pairs skipped to keep up.
-        reopens: times the source was opened again after failing or ending.
+        reopens: times the source was opened again after it failed (not counting loops).
         source_status: the source's own status line, when it has one (live cameras).
         destinations: where VMC goes, ``"host:port"``.
     """
@@ -320,7 +320,7 @@ class Engine:
 
     def _read_loop(self) -> None:
         source: FrameSource | None = None
-        generation, opened_before = -1, False
+        generation, failed = -1, False
         frame, t0, period = 0, 0.0, 0.0
         try:
             while not self._stop.is_set():
@@ -329,13 +329,15 @@ class Engine:
                         source = self.open_source()
                     except (ArmcapError, OSError) as exc:
                         self._set(error=str(exc), status="cannot open the cameras, retrying")
+                        failed = True
                         self._stop.wait(self.reopen_delay)
                         continue
                     generation += 1
-                    if opened_before:
+                    if failed:
                         with self._lock:
                             self._stats.reopens += 1
-                    opened_before = True
+                            self._stats.error, self._stats.status = None, "opened again"
+                    failed = False
                     self.size, self.fps = tuple(source.size), float(source.fps)  # type: ignore[assignment]
                     paced = source.n_frames is not None if self.realtime is None else self.realtime
                     period = 1.0 / source.fps if paced and source.fps > 0 else 0.0
@@ -348,7 +350,7 @@ class Engine:
                 except (ArmcapError, OSError) as exc:
                     self._set(error=f"{exc}; reopening", status="source lost, reopening")
                     source.close()
-                    source = None
+                    source, failed = None, True
                     self._stop.wait(self.reopen_delay)
                     continue
                 if images is None:
@@ -472,9 +474,10 @@ class Engine:
                     s.tracked = tracked
                     recent = [t for t in self._done_times if t > done - 1.0]
                     s.fps = (len(recent) - 1) / (recent[-1] - recent[0]) if len(recent) > 1 and recent[-1] > recent[0] else 0.0
-                    lat = np.asarray(self._latencies) * 1000.0
-                    s.latency_ms = float(np.median(lat))
-                    s.latency_p99_ms = float(np.percentile(lat, 99))
+                    if self._latencies:
+                        lat = np.asarray(self._latencies) * 1000.0
+                        s.latency_ms = float(np.median(lat))
+                        s.latency_p99_ms = float(np.percentile(lat, 99))
                 self._publish(snap)
         except Exception as exc:  # the thread must report, not vanish
             self._set(status="stopped by an error", error=f"{type(exc).__name__}: {exc}")

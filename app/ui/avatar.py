@@ -128,7 +128,7 @@ class Avatar:
         kind = "glb" if path.lower().endswith(".vrm") else None
         try:
             loaded = trimesh.load(path, file_type=kind, force="scene")
-            mesh = loaded.dump(concatenate=True) if isinstance(loaded, trimesh.Scene) else loaded
+            mesh = loaded.to_geometry() if isinstance(loaded, trimesh.Scene) else loaded
         except Exception as exc:  # trimesh raises many kinds
             raise AvatarError(f"avatar model {path!r} cannot be read: {exc}") from None
         if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:

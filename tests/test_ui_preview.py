@@ -1,0 +1,62 @@
+"""The preview draws each marker's estimate in its colour where it is tracked, and the avatar (offscreen)."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pytestqt")
+
+from armcap.engine import Engine, simulator_session  # noqa: E402
+from armcap.markers import MARKERS, parse_colour  # noqa: E402
+from armcap.sources import SimulatorSource  # noqa: E402
+from armcap.ui.preview import PreviewWindow  # noqa: E402
+
+from test_engine import true_calibration  # noqa: E402
+
+SHOTS = os.environ.get("ARMCAP_SCREENSHOTS")
+
+
+def test_preview_draws_markers_particles_and_the_avatar(qtbot) -> None:
+    session = simulator_session()
+    engine = Engine(lambda: SimulatorSource(session), session.colours, true_calibration(session),
+                    destinations=[("127.0.0.1", 9)], particles=300, realtime=True)
+    engine.set_sending(True)
+    window = PreviewWindow(engine)
+    qtbot.addWidget(window)
+    window.resize(1000, 760)
+    window.show()
+    with engine:
+        qtbot.waitUntil(lambda: window.frames_drawn >= 15 and engine.latest().result is not None, timeout=20000)
+        window.timer.stop()  # hold one snapshot on screen
+        snap = engine.latest()
+        window.show_snapshot(snap)
+        window.poll()
+        shots = [view.grab().toImage() for view in (window.left, window.right)]
+        avatar = window.avatar_view.grab().toImage()
+        if SHOTS:
+            window.grab().save(os.path.join(SHOTS, "preview.png"))
+    text = window.status.text()
+    assert "tracking" in text and "markers" in text and "latency" in text and "VMC → 127.0.0.1:9" in text
+    for c, image in enumerate(shots):
+        view = (window.left, window.right)[c]
+        for m, name in enumerate(MARKERS):
+            x, y = snap.state.points[c, m]
+            assert np.isfinite(x)
+            at = view.to_widget(x, y)
+            got = image.pixelColor(int(at.x()), int(at.y()))
+            want = parse_colour(session.colours[name])
+            assert max(abs(got.red() - want[0]), abs(got.green() - want[1]), abs(got.blue() - want[2])) <= 3, \
+                (c, name, got.getRgb(), want)
+    # The avatar's arms are drawn where the solved rotations put them: a hand's pixel is not the background.
+    view = window.avatar_view
+    posed = {part.name: v for part, (v, _, _) in zip(view.avatar.parts, view.avatar.pose(snap.result.bones))}
+    background = view._background[1]
+    for hand in ("left_hand", "right_hand"):
+        xy, _ = view.project(posed[hand].mean(axis=0, keepdims=True))
+        px, py = int(xy[0, 0]), int(xy[0, 1])
+        got = avatar.pixelColor(px, py)
+        bg = background[py, px]
+        assert abs(got.red() - int(bg[0])) + abs(got.green() - int(bg[1])) + abs(got.blue() - int(bg[2])) > 60, hand
