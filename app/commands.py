@@ -119,12 +119,17 @@ def run_demo(args: argparse.Namespace) -> int:
         if not _has_display():
             print("armcap demo: no display found, running headless (as --no-gui)", file=sys.stderr)
         else:
-            print("armcap demo: the preview window is not in this version, running headless", file=sys.stderr)
+            from .ui.demo import run_gui
+            with open_vmc(args, always=True) as stream:
+                return run_gui(args, stream)
     with open_vmc(args, always=True) as stream:
         return run_headless(args, stream)
 
 
 def run_app() -> int:
     """``armcap`` alone: the desktop application."""
-    raise UsageError("the desktop tray application is not in this version yet; "
-                     "try 'armcap demo', or see 'armcap --help' for the offline commands")
+    if not _has_display() and os.environ.get("QT_QPA_PLATFORM") != "offscreen":
+        raise UsageError("no display found: the tray application needs a desktop session; "
+                         "try 'armcap demo --no-gui', or see 'armcap --help' for the offline commands")
+    from .ui.tray import run
+    return run()
