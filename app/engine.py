@@ -277,6 +277,11 @@ class Engine:
         out.sending = self._sending and out.running
         return out
 
+    def latencies(self) -> FloatArray:
+        """The last (up to 600) latencies in seconds, arrival to bundle sent (or processed), oldest first."""
+        with self._lock:
+            return np.asarray(self._latencies, dtype=np.float64)
+
     def recent(self, n: int) -> tuple[np.ndarray, FloatArray, FloatArray]:
         """The last ``n`` tracked frames of the current tracking run.
 

@@ -29,7 +29,7 @@ def test_preview_draws_markers_particles_and_the_avatar(qtbot) -> None:
     window.resize(1000, 760)
     window.show()
     with engine:
-        qtbot.waitUntil(lambda: window.frames_drawn >= 15 and engine.latest().result is not None, timeout=20000)
+        qtbot.waitUntil(lambda: window.frames_drawn >= 15 and window.avatar_view.paints >= 5 and engine.latest().result is not None, timeout=20000)
         window.timer.stop()  # hold one snapshot on screen
         snap = engine.latest()
         window.show_snapshot(snap)
@@ -60,3 +60,31 @@ def test_preview_draws_markers_particles_and_the_avatar(qtbot) -> None:
         got = avatar.pixelColor(px, py)
         bg = background[py, px]
         assert abs(got.red() - int(bg[0])) + abs(got.green() - int(bg[1])) + abs(got.blue() - int(bg[2])) > 60, hand
+
+
+def test_preview_loads_the_users_model_or_says_why_not(qtbot, tmp_path) -> None:
+    import trimesh
+
+    from armcap.ui.avatar import Avatar
+
+    session = simulator_session()
+    engine = Engine(lambda: SimulatorSource(session), session.colours, particles=100)  # not started
+    window = PreviewWindow(engine)
+    qtbot.addWidget(window)
+    chosen = []
+    window.avatar_chosen = chosen.append
+    bad = tmp_path / "broken.vrm"
+    bad.write_bytes(b"glTF nonsense")
+    assert not window.load_avatar(str(bad))
+    window.poll()
+    assert "cannot be read" in window.status.text() and window.avatar_view.avatar.source == "built-in"
+    pieces = [trimesh.Trimesh(p.vertices, p.faces) for p in Avatar.builtin().parts]
+    pieces.append(trimesh.creation.box([0.3, 0.9, 0.2]).apply_translation([0.0, 0.45, 0.0]))  # legs
+    mesh = trimesh.util.concatenate(pieces)
+    mesh.vertices[:, 0] *= -1
+    good = tmp_path / "me.glb"
+    mesh.export(good)
+    assert window.load_avatar(str(good))
+    window.poll()
+    assert window.avatar_view.avatar.source == str(good) and chosen == [str(good)]
+    assert "⚠" not in window.status.text()

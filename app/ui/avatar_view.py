@@ -53,6 +53,7 @@ class AvatarView(QWidget):
         self._bones: Mapping[str, FloatArray] = {}
         self.caption = ""
         self._background: tuple[tuple, np.ndarray] | None = None
+        self.paints = 0  # paint events so far (the benchmark counts frames drawn with it)
 
     def set_bones(self, bones: Mapping[str, FloatArray]) -> None:
         """Pose the avatar (bone name -> (4,) quaternion, Unity, as streamed) and redraw."""
@@ -107,10 +108,12 @@ class AvatarView(QWidget):
         return img
 
     def paintEvent(self, event: QPaintEvent) -> None:  # noqa: N802 (Qt)
-        self._frame = np.ascontiguousarray(self.render(self.width(), self.height()))
+        # 32-bit pixels draw as a copy (24-bit ones are converted pixel by pixel)
+        self._frame = cv2.cvtColor(self.render(self.width(), self.height()), cv2.COLOR_RGB2BGRA)
         h, w = self._frame.shape[:2]
+        self.paints += 1
         p = QPainter(self)
-        p.drawImage(0, 0, QImage(self._frame.data, w, h, 3 * w, QImage.Format.Format_RGB888))
+        p.drawImage(0, 0, QImage(self._frame.data, w, h, 4 * w, QImage.Format.Format_RGB32))
         if self.caption:
             p.setPen(QColor(230, 230, 230))
             p.drawText(QRectF(8, 6, self.width() - 16, 20), Qt.AlignmentFlag.AlignLeft, self.caption)

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import time
 from collections import deque
+from typing import Callable
 
 from PySide6.QtCore import QTimer
-from PySide6.QtWidgets import QHBoxLayout, QLabel, QVBoxLayout, QWidget
+from PySide6.QtWidgets import QFileDialog, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
 from ..engine import Engine, EngineStats, Snapshot
-from .avatar import Avatar
+from .avatar import Avatar, AvatarError
 from .avatar_view import AvatarView
 from .views import CameraView
 
@@ -66,11 +67,20 @@ class PreviewWindow(QWidget):
         cams.addWidget(self.right)
         bottom = QHBoxLayout()
         bottom.addWidget(self.avatar_view, 1)
+        row = QHBoxLayout()
+        row.addWidget(self.status, 1)
+        self.load_button = QPushButton("Avatar model…")
+        self.load_button.setToolTip("Show your own GLB or VRM humanoid (standing in a T-pose) instead of the built-in one")
+        self.load_button.clicked.connect(self.choose_avatar)
+        row.addWidget(self.load_button)
         layout = QVBoxLayout(self)
         layout.addLayout(cams, 3)
         layout.addLayout(bottom, 3)
-        layout.addWidget(self.status)
+        layout.addLayout(row)
         self.resize(1000, 760)
+        self.avatar_error: str | None = None
+        #: Called with the path of a model loaded by the user (the tray remembers it).
+        self.avatar_chosen: Callable[[str], None] | None = None
         self._seq = -1
         self._shown: deque[float] = deque(maxlen=120)
         self.frames_drawn = 0
@@ -78,6 +88,25 @@ class PreviewWindow(QWidget):
         self.timer.setInterval(POLL_MS)
         self.timer.timeout.connect(self.poll)
         self.timer.start()
+
+    def choose_avatar(self) -> None:
+        """Ask for a GLB/VRM file and show it (the built-in humanoid stays when it cannot be loaded)."""
+        path, _ = QFileDialog.getOpenFileName(self, "Avatar model", "", "Humanoids (*.vrm *.glb *.gltf);;All files (*)")
+        if path:
+            self.load_avatar(path)
+
+    def load_avatar(self, path: str) -> bool:
+        """Show the model at ``path``; on failure keep the current one and say why in the status line."""
+        try:
+            self.avatar_view.avatar = Avatar.load(path)
+        except AvatarError as exc:
+            self.avatar_error = str(exc)
+            return False
+        self.avatar_error = None
+        self.avatar_view.update()
+        if self.avatar_chosen is not None:
+            self.avatar_chosen(path)
+        return True
 
     def set_engine(self, engine: Engine) -> None:
         """Show another engine (after a profile or calibration change)."""
@@ -101,7 +130,8 @@ class PreviewWindow(QWidget):
             self.show_snapshot(snap)
             self._shown.append(time.perf_counter())
             self.frames_drawn += 1
-        self.status.setText(stats_line(self.engine.stats(), self.shown_fps))
+        line = stats_line(self.engine.stats(), self.shown_fps)
+        self.status.setText(f"{line}\n⚠ {self.avatar_error}" if self.avatar_error else line)
 
     def show_snapshot(self, snap: Snapshot) -> None:
         """Draw one snapshot in the views and pose the avatar."""
@@ -120,9 +150,6 @@ class PreviewWindow(QWidget):
         if snap.result is not None:
             self.avatar_view.set_bones(snap.result.bones)
             self.avatar_view.caption = f"{snap.result.tracked}/6 markers in 3D"
-        # Paint now rather than at the next event-loop turn, so shown_fps is what is drawn.
-        for w in (self.left, self.right, self.avatar_view):
-            w.repaint()
 
     def closeEvent(self, event) -> None:  # noqa: N802 (Qt)
         self.timer.stop()

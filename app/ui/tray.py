@@ -261,10 +261,25 @@ class TrayController(QObject):
             return
         if self.preview is None:
             self.preview = PreviewWindow(engine)
+            self.preview.avatar_chosen = self._remember_avatar
+            try:
+                saved = profiles.load_settings().get("avatar")
+            except ArmcapError:
+                saved = None
+            if isinstance(saved, str):
+                self.preview.load_avatar(saved)
         else:
             self.preview.set_engine(engine)
         self.preview.show()
         self.preview.raise_()
+
+    def _remember_avatar(self, path: str) -> None:
+        try:
+            settings = profiles.load_settings()
+            settings["avatar"] = path
+            profiles.save_settings(settings)
+        except ArmcapError as exc:
+            self._warn(str(exc))
 
     def calibrate(self) -> None:
         """Open the calibration wizard (streaming stops while it runs: it needs the cameras)."""

@@ -151,7 +151,10 @@ class CameraView(QWidget):
             # OpenCV scales and dots the frame in a fraction of the time QPainter takes.
             small = cv2.resize(self._image, size, interpolation=cv2.INTER_LINEAR)  # type: ignore[arg-type]
             self._dot_particles(small, size[0] / self._qimage.width())
-            self._scaled = (self._image, small, to_qimage(small))
+            # 32-bit pixels are what the backing store holds: drawing them is a copy, 24-bit ones a conversion.
+            bgra = cv2.cvtColor(small, cv2.COLOR_BGR2BGRA)
+            self._scaled = (self._image, bgra, QImage(bgra.data, size[0], size[1], 4 * size[0],
+                                                      QImage.Format.Format_RGB32))
         p.drawImage(QPointF(r.x(), r.y()), self._scaled[2])
         p.setRenderHint(QPainter.RenderHint.Antialiasing, True)
         if self._points is not None:

@@ -90,6 +90,8 @@ class SourcePage(QWizardPage):
         self.webcam, self.files, self.sim = (QRadioButton(t) for t in ("Webcams", "Video files", "Simulator"))
         self.left_index, self.right_index = QSpinBox(), QSpinBox()
         self.right_index.setValue(1)
+        for box in (self.left_index, self.right_index):
+            box.setMaximumWidth(90)
         self.left_file, self.right_file = QLineEdit(), QLineEdit()
         for i, (radio, a, b) in enumerate(((self.webcam, self.left_index, self.right_index),
                                            (self.files, self.left_file, self.right_file))):
@@ -108,6 +110,7 @@ class SourcePage(QWizardPage):
         self.error.setStyleSheet("color: #b00020")
         grid.addWidget(self.error, 5, 0, 1, 4)
         grid.setRowStretch(6, 1)
+        grid.setColumnStretch(2, 1)
         cams = state.cameras
         (self.sim if cams[0].is_simulator else self.files if cams[0].is_file else self.webcam).setChecked(True)
         if isinstance(cams[0].source, int):
