@@ -43,6 +43,13 @@ def _frame_range(text: str) -> tuple[int, int]:
     return int(start), int(end)
 
 
+def _intrinsics_pair(text: str) -> list[str | None]:
+    parts = text.split(",")
+    if len(parts) != 2 or not any(p.strip() for p in parts):
+        raise argparse.ArgumentTypeError(f"{text!r} is not LEFT,RIGHT intrinsics files (either may be empty)")
+    return [p.strip() or None for p in parts]
+
+
 def _positive_int(text: str) -> int:
     if not text.isdigit() or int(text) <= 0:
         raise argparse.ArgumentTypeError(f"{text!r} is not a positive whole number")
@@ -156,6 +163,12 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--out", required=True, help="calibration file to write")
     cal.add_argument("--motion", type=_frame_range, metavar="START:END",
                      help="frames of free arm motion that calibration may refine with")
+    cal.add_argument("--poses-only", action="store_true",
+                     help="the pose-only DLT, without refining from the free motion")
+    cal.add_argument("--intrinsics", type=_intrinsics_pair, metavar="LEFT,RIGHT",
+                     help="intrinsics files from 'armcap intrinsics' (ChArUco), either may be empty")
+    cal.add_argument("--previous", metavar="CALIB",
+                     help="an earlier calibration of these cameras: refuse a much worse one")
     _tracking_options(cal)
 
     proc = sub.add_parser("process", help="track, triangulate and solve two videos into a motion file")
@@ -180,6 +193,15 @@ def build_parser() -> argparse.ArgumentParser:
     _vmc_options(demo)
     _pose_options(demo)
     _tracking_options(demo)
+
+    intr = sub.add_parser("intrinsics", help="one camera's intrinsics from a video of a ChArUco board (optional)")
+    intr.add_argument("--video", required=True, help="video of the board held at several angles")
+    intr.add_argument("--out", required=True, help="intrinsics file to write (for calibrate --intrinsics)")
+    intr.add_argument("--squares", default="7x5", metavar="NxM", help="board squares across x down (7x5)")
+    intr.add_argument("--square", type=_positive_float, default=0.04, help="square side (0.04)")
+    intr.add_argument("--marker", type=_positive_float, default=0.03, help="marker side (0.03)")
+    intr.add_argument("--dictionary", default="DICT_4X4_50", help="ArUco dictionary (DICT_4X4_50)")
+    intr.add_argument("--every", type=_positive_int, default=10, help="use every N-th frame (10)")
 
     sim = sub.add_parser("simulate", help="write a simulated session: two videos, colours, pose frames, truth")
     sim.add_argument("--out", required=True, help="folder to write into (created)")

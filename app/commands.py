@@ -39,13 +39,44 @@ def run_calibrate(args: argparse.Namespace) -> int:
         _check_frames(probe, args.pose_frames, "pose frame")
         if args.motion:
             _check_frames(probe, [args.motion[0], args.motion[1] - 1], "motion frame")
+    previous = load_calibration(args.previous) if args.previous else None
+    intrinsics = None
+    if args.intrinsics:
+        from .calibration.charuco import load_intrinsics
+        intrinsics = [load_intrinsics(path) if path else None for path in args.intrinsics]
     with open_pair(specs, start=args.pose_frames[0]) as pair:
-        with Progress("calibrate", args.pose_frames[-1] - args.pose_frames[0] + 1) as progress:
+        with Progress("calibrate", None) as progress:
             calib = calibrate_session(pair, colours, args.pose_frames, particles=args.particles,
-                                      sigma=args.sigma, seed=args.seed, progress=progress)
+                                      sigma=args.sigma, seed=args.seed, progress=progress,
+                                      motion=args.motion, refine=not args.poses_only, intrinsics=intrinsics)
+    from .calibration.report import check
+    from .calibration.wand import report_of
+    report = report_of(calib)
+    check(calib, report, previous)
     save_calibration(out, calib)
-    for name, cam in zip(("left", "right"), calib.cameras):
-        print(f"{name} camera: {cam.n_points} calibration points, reprojection RMS {cam.rms_px:.2f} px")
+    if report is not None:
+        for line in report.lines():
+            print(line)
+    else:
+        for name, cam in zip(("left", "right"), calib.cameras):
+            print(f"{name} camera: {cam.n_points} calibration points, reprojection RMS {cam.rms_px:.2f} px "
+                  "(pose-only DLT)")
+    print(f"wrote {out}")
+    return 0
+
+
+def run_intrinsics(args: argparse.Namespace) -> int:
+    """``armcap intrinsics``: a camera's intrinsics from a ChArUco board video."""
+    from .calibration.charuco import BoardSpec, calibrate_board, read_frames, save_intrinsics
+    out = _output_path(args.out, "intrinsics file")
+    across, sep, down = args.squares.partition("x")
+    if not (sep and across.isdigit() and down.isdigit()):
+        raise UsageError(f"--squares {args.squares!r} is not NxM, e.g. 7x5")
+    spec = BoardSpec((int(across), int(down)), args.square, args.marker, args.dictionary)
+    intr = calibrate_board(read_frames(args.video, args.every), spec)
+    save_intrinsics(out, intr)
+    print(f"focal {intr.f:.1f} px, principal point ({intr.cx:.1f}, {intr.cy:.1f}), k1 {intr.k1:+.3f}, "
+          f"k2 {intr.k2:+.3f}; board RMS {intr.rms_px:.2f} px over {intr.views} views")
     print(f"wrote {out}")
     return 0
 

@@ -1,4 +1,21 @@
-"""The calibration file: versioned JSON holding each camera's DLT parameters.
+"""The calibration file: versioned JSON holding each camera's model.
+
+Version 2 (written) adds each camera's model (:mod:`.camera`: K with one
+focal length and the principal point, radial distortion, R, t) and the
+calibration report::
+
+    {"format": "armcap-calibration", "version": 2,
+     "method": "poses-motion-bundle", "created": "...",
+     "cameras": [{"name": "left", "size": [640, 480],
+                  "K": [[f, 0, cx], [0, f, cy], [0, 0, 1]], "dist": [k1, k2],
+                  "R": [[...], [...], [...]], "t": [tx, ty, tz],
+                  "dlt": [p1, ..., p11], "rms_px": 0.9, "n_points": 2400,
+                  "rejected_points": 12}, ...],
+     "report": {...}}
+
+There ``dlt`` is the pinhole camera ``K [R | t]`` (p12 = 1) of *undistorted*
+pixels (:meth:`Calibration.undistort`), derived from the model; a version-2
+camera without ``K`` is a plain DLT camera (a pose-only calibration).
 
 Version 1::
 
@@ -12,13 +29,10 @@ Cameras are in camera index order (0 = ``--left``, 1 = ``--right``). The
 DLT parameters are the 11 of eqs. 6-7 for corner-origin pixel coordinates
 (docs/design.md) and body-frame 3D coordinates.
 
-Room to grow: the reader dispatches on ``version`` through
-:data:`_CAMERA_READERS`, one function per version turning a camera object into
-a :class:`CameraCalibration`. A richer camera model (focal length, principal
-point, distortion, pose) becomes version 2 by adding optional fields to
-:class:`CameraCalibration` (defaulting to ``None``), a version-2 camera
-reader that fills them, and a writer that emits them; version-1 files keep
-loading, and ``dlt`` stays present so that triangulation needs no change.
+Version 1 (still read) is version 2 without models or report: plain DLT
+cameras of the tracked pixels. The reader dispatches on ``version`` through
+:data:`_CAMERA_READERS`, one function per version turning a camera object
+into a :class:`CameraCalibration`.
 """
 
 from __future__ import annotations
@@ -36,11 +50,12 @@ import numpy.typing as npt
 from armcap.files import atomic_write, read_json
 from armcap.types import FloatArray
 
+from .camera import Camera, distort_points, undistort_points
 from .dlt import CalibrationError, decompose
 
 FORMAT = "armcap-calibration"
 #: The version this module writes.
-VERSION = 1
+VERSION = 2
 #: Names of cameras 0 and 1 (the ``--left`` and ``--right`` videos).
 CAMERA_NAMES: tuple[str, ...] = ("left", "right")
 
@@ -66,6 +81,8 @@ class CameraCalibration:
         n_points: how many distinct calibration points the DLT used.
         rejected: how many seen points were left out as outliers (a marker
             tracked onto the wrong spot at a pose).
+        camera: the camera model (version 2), or None for a plain DLT camera;
+            when given, ``dlt`` is its pinhole DLT of undistorted pixels.
 
     Raises:
         ValueError: (on construction) for a wrong-length or non-finite
@@ -77,8 +94,11 @@ class CameraCalibration:
     rms_px: float
     n_points: int
     rejected: int = 0
+    camera: Camera | None = None
 
     def __post_init__(self) -> None:
+        if self.camera is not None:
+            self.dlt = self.camera.dlt()
         self.dlt = np.array(self.dlt, dtype=np.float64)
         if self.dlt.shape != (11,) or not np.isfinite(self.dlt).all():
             raise ValueError(f"dlt must be 11 finite numbers, got shape {self.dlt.shape}")
@@ -110,11 +130,51 @@ class Calibration:
     cameras: list[CameraCalibration]
     created: str
     method: str = "poses-dlt"
+    report: dict[str, Any] | None = None
 
     @property
     def params(self) -> FloatArray:
-        """(c, 11) float: the DLT parameters of every camera, for triangulation."""
+        """(c, 11) float: every camera's DLT for triangulation, of undistorted pixels (:meth:`undistort`)."""
         return np.stack([cam.dlt for cam in self.cameras])
+
+    @property
+    def intrinsics(self) -> FloatArray | None:
+        """(c, 5) float ``(f, cx, cy, k1, k2)`` per camera, or None when no camera has distortion."""
+        models = [cam.camera for cam in self.cameras]
+        if all(m is None or (m.k1 == 0.0 and m.k2 == 0.0) for m in models):
+            return None
+        return np.array([[m.f, m.cx, m.cy, m.k1, m.k2] if m is not None else [1.0, 0.0, 0.0, 0.0, 0.0]
+                         for m in models])
+
+    def undistort(self, points: npt.ArrayLike) -> FloatArray:
+        """Tracked pixels into the pinhole pixels that :attr:`params` project to.
+
+        Args:
+            points : (c, ..., 2) float, camera k's pixels first; nan stays nan.
+
+        Returns:
+            (c, ..., 2) float; the input itself when no camera has distortion.
+        """
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.ndim < 2 or pts.shape[0] != len(self.cameras) or pts.shape[-1] != 2:
+            raise ValueError(f"points must have shape ({len(self.cameras)}, ..., 2), got {pts.shape}")
+        intr = self.intrinsics
+        return pts if intr is None else undistort_points(pts, intr)
+
+    def distort(self, points: npt.ArrayLike) -> FloatArray:
+        """Pinhole pixels (e.g. projections through :attr:`params`) into tracked pixels.
+
+        Args:
+            points : (c, ..., 2) float; nan stays nan.
+
+        Returns:
+            (c, ..., 2) float; the input itself when no camera has distortion.
+        """
+        pts = np.asarray(points, dtype=np.float64)
+        if pts.ndim < 2 or pts.shape[0] != len(self.cameras) or pts.shape[-1] != 2:
+            raise ValueError(f"points must have shape ({len(self.cameras)}, ..., 2), got {pts.shape}")
+        intr = self.intrinsics
+        return pts if intr is None else distort_points(pts, intr)
 
     @property
     def sizes(self) -> list[tuple[int, int]]:
@@ -126,33 +186,39 @@ class Calibration:
         lines = []
         for i, cam in enumerate(self.cameras):
             try:
-                k, _, _ = decompose(cam.dlt)
-                focal = f", focal {k[0, 0]:.0f}x{k[1, 1]:.0f} px"
+                if cam.camera is not None:
+                    focal = f", focal {cam.camera.f:.0f} px, k1 {cam.camera.k1:+.3f}"
+                else:
+                    k, _, _ = decompose(cam.dlt)
+                    focal = f", focal {k[0, 0]:.0f}x{k[1, 1]:.0f} px"
             except CalibrationError:
                 focal = ""
             lines.append(f"{camera_name(i)} camera: {cam.n_points} points, rms {cam.rms_px:.2f} px{focal}")
         return "\n".join(lines)
 
 
+def _camera_dict(i: int, cam: CameraCalibration) -> dict[str, Any]:
+    out: dict[str, Any] = {"name": camera_name(i), "size": [cam.size[0], cam.size[1]]}
+    if cam.camera is not None:
+        m = cam.camera
+        out.update(K=m.K.tolist(), dist=[m.k1, m.k2], R=m.R.tolist(), t=m.t.tolist())
+    out.update(dlt=[float(v) for v in cam.dlt], rms_px=cam.rms_px, n_points=cam.n_points,
+               rejected_points=cam.rejected)
+    return out
+
+
 def calibration_to_dict(calib: Calibration) -> dict[str, Any]:
-    """The version-1 JSON object of a calibration."""
-    return {
+    """The version-2 JSON object of a calibration."""
+    data: dict[str, Any] = {
         "format": FORMAT,
         "version": VERSION,
         "method": calib.method,
         "created": calib.created,
-        "cameras": [
-            {
-                "name": camera_name(i),
-                "size": [cam.size[0], cam.size[1]],
-                "dlt": [float(v) for v in cam.dlt],
-                "rms_px": cam.rms_px,
-                "n_points": cam.n_points,
-                "rejected_points": cam.rejected,
-            }
-            for i, cam in enumerate(calib.cameras)
-        ],
+        "cameras": [_camera_dict(i, cam) for i, cam in enumerate(calib.cameras)],
     }
+    if calib.report is not None:
+        data["report"] = calib.report
+    return data
 
 
 def save_calibration(path: str | os.PathLike[str], calib: Calibration) -> None:
@@ -217,8 +283,43 @@ def _camera_v1(obj: object, where: str) -> CameraCalibration:
     )
 
 
+def _matrix(value: object, shape: tuple[int, ...]) -> FloatArray | None:
+    """``value`` as a finite float array of ``shape``, or None."""
+    try:
+        arr = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    return arr if arr.shape == shape and np.isfinite(arr).all() else None
+
+
+def _camera_v2(obj: object, where: str) -> CameraCalibration:
+    """Read one version-2 camera object: a version-1 camera, plus its model when ``K`` is present.
+
+    Raises:
+        CalibrationError: naming ``where`` and the bad field.
+    """
+    cam = _camera_v1(obj, where)
+    assert isinstance(obj, dict)
+    if "K" not in obj:
+        return cam
+    k, rot, t = _matrix(obj.get("K"), (3, 3)), _matrix(obj.get("R"), (3, 3)), _matrix(obj.get("t"), (3,))
+    dist = _matrix(obj.get("dist"), (2,))
+    for name, value, what in (("K", k, "a 3x3 matrix"), ("R", rot, "a 3x3 rotation"), ("t", t, "3 numbers"),
+                              ("dist", dist, "2 numbers [k1, k2]")):
+        if value is None:
+            raise CalibrationError(f"{where}: \"{name}\" must be {what}")
+    assert k is not None and rot is not None and t is not None and dist is not None
+    if abs(k[0, 1]) > 1e-9 or abs(k[0, 0] - k[1, 1]) > 1e-6 * abs(k[0, 0]) or np.any(k[2] != [0, 0, 1]) or k[1, 0] or k[2, 0]:
+        raise CalibrationError(f"{where}: \"K\" must be [[f, 0, cx], [0, f, cy], [0, 0, 1]]")
+    try:
+        model = Camera(k[0, 0], k[0, 2], k[1, 2], dist[0], dist[1], rot, t)
+    except ValueError as exc:
+        raise CalibrationError(f"{where}: {exc}") from None
+    return CameraCalibration(cam.dlt, cam.size, cam.rms_px, cam.n_points, cam.rejected, camera=model)
+
+
 #: Camera reader of each version this module reads.
-_CAMERA_READERS: dict[int, Callable[[object, str], CameraCalibration]] = {1: _camera_v1}
+_CAMERA_READERS: dict[int, Callable[[object, str], CameraCalibration]] = {1: _camera_v1, 2: _camera_v2}
 
 
 def calibration_from_dict(data: object, source: str = "calibration") -> Calibration:
@@ -249,7 +350,10 @@ def calibration_from_dict(data: object, source: str = "calibration") -> Calibrat
         raise CalibrationError(f"{source} holds {len(cameras)} camera(s), 2 or more are needed")
     reader = _CAMERA_READERS[version]
     cams = [reader(obj, f"{source}: camera {i + 1}") for i, obj in enumerate(cameras)]
-    return Calibration(cameras=cams, created=data["created"], method=data["method"])
+    report = data.get("report")
+    if report is not None and not isinstance(report, dict):
+        raise CalibrationError(f"{source}: \"report\" must be a JSON object")
+    return Calibration(cameras=cams, created=data["created"], method=data["method"], report=report)
 
 
 def load_calibration(path: str | os.PathLike[str]) -> Calibration:

@@ -52,7 +52,7 @@ def test_round_trip_is_exact(tmp_path: Path) -> None:
     np.testing.assert_array_equal(back.params, calib.params)
     assert back.params.shape == (2, 11)
     data = json.loads(path.read_text())
-    assert data["format"] == "armcap-calibration" and data["version"] == 1
+    assert data["format"] == "armcap-calibration" and data["version"] == 2
     assert [c["name"] for c in data["cameras"]] == ["left", "right"]
     assert data["cameras"][1]["size"] == [1280, 720]
     assert "left camera: 18 points" in back.summary()
@@ -89,7 +89,7 @@ def test_bad_json(tmp_path: Path) -> None:
         (lambda d: ["not", "an", "object"], "not a JSON object"),
         (lambda d: d.update(format="something-else"), "not an armcap calibration"),
         (lambda d: d.pop("format"), "not an armcap calibration"),
-        (lambda d: d.update(version=2), "version 2; this armcap reads version 1"),
+        (lambda d: d.update(version=3), "version 3; this armcap reads version 1, 2"),
         (lambda d: d.update(version="1"), "version '1'"),
         (lambda d: d.update(created=5), '"created" must be a string'),
         (lambda d: d.update(cameras={}), '"cameras" must be a list'),
@@ -140,3 +140,67 @@ def test_dataclass_validation_and_save_guards(tmp_path: Path) -> None:
     with pytest.raises(ValueError):
         save_calibration(tmp_path / "one.json", one)
     assert not (tmp_path / "one.json").exists()
+
+
+def _model_calib() -> Calibration:
+    from armcap.calibration.camera import Camera, rodrigues
+
+    cams = []
+    for k, (k1, sign) in enumerate(((-0.05, 1.0), (-0.02, -1.0))):
+        model = Camera(430.0 + k, 318.0, 242.0, k1, 0.004, rodrigues(np.array([0.02, sign * 3.0, 0.01])),
+                       np.array([sign * 5.0, -3.0, 380.0]))
+        cams.append(CameraCalibration(model.dlt(), (640, 480), 0.7, 1900, 4, camera=model))
+    return Calibration(cameras=cams, created="2024-05-01T12:00:00+00:00", method="poses-motion-bundle",
+                       report={"frames": 160})
+
+
+def test_version_2_round_trip_keeps_the_camera_models(tmp_path: Path) -> None:
+    calib = _model_calib()
+    save_calibration(tmp_path / "c.json", calib)
+    data = json.loads((tmp_path / "c.json").read_text())
+    assert data["version"] == 2 and data["cameras"][0]["K"][0][0] == 430.0 and data["cameras"][0]["dist"][0] == -0.05
+    back = load_calibration(tmp_path / "c.json")
+    assert back.report == {"frames": 160} and back.method == "poses-motion-bundle"
+    for a, b in zip(calib.cameras, back.cameras):
+        assert b.camera is not None and a.camera is not None
+        np.testing.assert_allclose(b.camera.R, a.camera.R)
+        assert (b.camera.f, b.camera.k1) == (a.camera.f, a.camera.k1)
+        np.testing.assert_allclose(b.dlt, a.camera.dlt())
+    assert "k1 -0.050" in back.summary()
+
+
+def test_undistort_is_the_identity_for_dlt_cameras_and_the_lens_for_models() -> None:
+    pts = np.array([[[10.0, 20.0], [np.nan, np.nan]], [[600.0, 400.0], [320.0, 240.0]]])
+    assert _calib().undistort(pts) is not None
+    np.testing.assert_array_equal(_calib().undistort(pts), pts)
+    calib = _model_calib()
+    und = calib.undistort(pts)
+    assert np.isnan(und[0, 1]).all()
+    model = calib.cameras[1].camera
+    assert model is not None
+    np.testing.assert_allclose(und[1], model.undistort(pts[1]))
+    np.testing.assert_allclose(calib.distort(und), pts, atol=1e-4)
+    with pytest.raises(ValueError, match="shape"):
+        calib.undistort(np.zeros((3, 2)))
+
+
+def test_version_1_files_still_load(tmp_path: Path) -> None:
+    rng = np.random.default_rng(2)
+    data = {"format": "armcap-calibration", "version": 1, "method": "poses-dlt", "created": "2024-05-01T12:00:00+00:00",
+            "cameras": [{"name": n, "size": [640, 480], "dlt": list(rng.normal(size=11)), "rms_px": 1.0, "n_points": 16}
+                        for n in ("left", "right")]}
+    back = load_calibration(_write(tmp_path / "v1.json", data))
+    assert back.params.shape == (2, 11) and all(cam.camera is None for cam in back.cameras)
+    assert back.intrinsics is None
+
+
+def test_version_2_bad_model_fields(tmp_path: Path) -> None:
+    save_calibration(tmp_path / "c.json", _model_calib())
+    data = json.loads((tmp_path / "c.json").read_text())
+    data["cameras"][0]["K"][0][1] = 3.0  # skew
+    with pytest.raises(CalibrationError, match='camera 1: "K" must be'):
+        load_calibration(_write(tmp_path / "bad.json", data))
+    data["cameras"][0]["K"][0][1] = 0.0
+    data["cameras"][1]["R"] = [[2, 0, 0], [0, 1, 0], [0, 0, 1]]
+    with pytest.raises(CalibrationError, match="camera 2: R must be a rotation"):
+        load_calibration(_write(tmp_path / "bad.json", data))
