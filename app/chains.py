@@ -182,3 +182,28 @@ def place_single_view(
                 x[marker] = on_sphere(centres[c], dirs[c, marker], x[other], float(lengths[s]), prev[marker])
                 placed[marker] = True
     return x, placed
+
+
+def misfit(marker: int, candidates: npt.ArrayLike, position: npt.ArrayLike, lengths: npt.ArrayLike) -> FloatArray:
+    """How far candidate positions of a marker sit from its known neighbours' distances.
+
+    Args:
+        marker: the marker's index.
+        candidates : (k, 3) float positions the marker might be at.
+        position : (6, 3) float, the other markers (nan = unknown).
+        lengths : (5,) float, :data:`SEGMENTS` lengths.
+
+    Returns:
+        (k,) float, the mean absolute length error (body units) of the
+        marker's segments whose other end is known; nan where none is.
+    """
+    x = np.asarray(candidates, dtype=np.float64).reshape(-1, 3)
+    pos = np.asarray(position, dtype=np.float64)
+    total, count = np.zeros(len(x)), 0
+    for s, (a, b) in enumerate(SEGMENTS):
+        if marker in (a, b):
+            other = pos[b if a == marker else a]
+            if np.isfinite(other).all():
+                total += np.abs(np.linalg.norm(x - other, axis=1) - float(lengths[s]))
+                count += 1
+    return total / count if count else np.full(len(x), np.nan)

@@ -1,17 +1,22 @@
 """Same-coloured markers put back under their own names, using both cameras.
 
 Two markers of one colour look alike to a camera, so its tracker can follow
-the wrong one (the method paper's sec. 3.3 failure). The other camera tells:
-a marker's two image points must lie on each other's epipolar lines. For each
-shared-colour pair, the as-tracked correspondences and the crossed ones are
-compared by their epipolar distance; when only the crossed ones agree, one
-camera has the pair swapped. Which camera is decided in 3D: the crossed
-correspondences triangulate to two points, and the labelling whose points sit
-at the body's segment lengths from their neighbours (shoulder width 100,
-upper arm and forearm 75) wins; where no neighbour is seen, the one that
-keeps each marker nearer to where it was.
+the wrong one (the method paper's sec. 3.3 failure), in one camera or in
+both at once. The body tells: a marker's two image points must meet in 3D,
+and its segments to its neighbours keep their lengths (as measured, else
+shoulder width 100, upper arm and forearm 75). A pair whose views agree and
+whose segments fit is left alone; otherwise the four labellings of the pair
+(as tracked, swapped in camera 0, in camera 1, in both) are costed by those
+two tests, plus a little for moving far from where the markers were, and
+the cheapest wins when it is clearly cheaper (:func:`find_swaps`).
 
-Pure numpy; the pipeline applies the swaps to the tracker.
+The same structure checks every marker: a marker whose two views do not
+meet in 3D has one view on something else, and the view that misfits the
+body is dropped (:func:`wrong_views`); a marker both cameras lost is looked
+for among all blobs of its colour, as the pair of blobs that meets in 3D at
+its segment lengths from its neighbours (:func:`locate`).
+
+Pure numpy; the pipeline applies the results to the tracker.
 """
 
 from __future__ import annotations
@@ -22,15 +27,11 @@ import numpy as np
 import numpy.typing as npt
 
 from .calibration.triangulate import project_all, triangulate
-from .markers import CHAINS
+from .chains import NOMINAL, SEGMENTS, misfit, on_sphere, rays
 from .types import FloatArray, check_shape
 
 #: Correspondences whose epipolar distance is below this agree, px.
 AGREE_PX = 6.0
-#: As-tracked correspondences this many times AGREE_PX apart are wrong.
-SWAP_RATIO = 3.0
-#: A relabelled marker may be at most this far (body units) from where it was.
-MAX_JUMP = 25.0
 
 
 def projection_matrix(p: npt.ArrayLike) -> FloatArray:
@@ -66,28 +67,76 @@ def epipolar_distance(f: FloatArray, left: npt.ArrayLike, right: npt.ArrayLike) 
     return 0.5 * (r / np.hypot(l2[..., 0], l2[..., 1]) + r / np.hypot(l1[..., 0], l1[..., 1]))
 
 
-#: Body segments (marker, marker, nominal length in body units): the shoulders, then each arm.
-SEGMENTS = ((CHAINS[0][0], CHAINS[1][0], 100.0),) + tuple(
-    seg for shoulder, elbow, hand in CHAINS for seg in ((shoulder, elbow, 75.0), (elbow, hand, 75.0)))
+#: A marker whose two views triangulate with a larger RMS reprojection error
+#: (px) has one view on something else.
+REJECT_PX = 12.0
+#: Body units of misfit that one body unit of distance from the last position weighs.
+DRIFT_WEIGHT = 0.2
+#: Per pixel of reprojection error, body units of labelling cost.
+REPROJ_WEIGHT = 1.0
+#: A relabelling is taken when it costs this much less (body units) ...
+SWAP_MARGIN = 8.0
+#: ... and at most this fraction of the labels as tracked.
+FIT_RATIO = 0.5
+#: As tracked, a pair whose views agree and whose segments fit within this
+#: (body units) is not examined further.
+MISFIT = 12.0
+#: The four labellings of a pair: swapped in camera 0, in camera 1.
+LABELLINGS = ((False, False), (True, False), (False, True), (True, True))
 
 
-def _chain_cost(candidates: dict[int, FloatArray], current: FloatArray) -> float:
-    """How far a labelling puts markers from their neighbours' nominal distances.
+def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, int], current: FloatArray,
+                     previous: FloatArray, lengths: FloatArray) -> FloatArray:
+    """The cost of each of :data:`LABELLINGS` of a same-coloured pair.
 
-    Args:
-        candidates: marker -> its (3,) position under the labelling.
-        current : (6, 3) float, this frame's triangulated markers (nan = unknown).
+    Under a labelling, each marker of the pair is triangulated from its two
+    views (or, with one view, placed on its ray at its chain neighbour's
+    distance); its cost is the misfit of its segment lengths
+    (:func:`armcap.chains.misfit`), plus :data:`REPROJ_WEIGHT` times its
+    reprojection error, plus :data:`DRIFT_WEIGHT` times its distance from
+    its last position. A labelling's cost is the mean over the pair.
 
     Returns:
-        the mean absolute length error of the segments touching the
-        candidates, nan where no such segment can be measured.
+        (4,) float, nan where a labelling leaves nothing to measure.
     """
-    pos = current.copy()
-    for m, x in candidates.items():
-        pos[m] = x
-    errs = [abs(np.linalg.norm(pos[a] - pos[b]) - length) for a, b, length in SEGMENTS
-            if (a in candidates or b in candidates) and np.isfinite(pos[[a, b]]).all()]
-    return float(np.mean(errs)) if errs else float("nan")
+    i, j = pair
+    labelled = np.repeat(points[None], 4, axis=0)  # (4, 2, 6, 2)
+    for k, swap in enumerate(LABELLINGS):
+        for c in range(2):
+            if swap[c]:
+                labelled[k, c, [i, j]] = labelled[k, c, [j, i]]
+    image = labelled[:, :, [i, j]].transpose(1, 0, 2, 3).reshape(2, 8, 2)
+    x, err, views = triangulate(params, image)
+    x, err, views = x.reshape(4, 2, 3), err.reshape(4, 2), views.reshape(4, 2)
+    centres, dirs = rays(params, image)
+    dirs = dirs.reshape(2, 4, 2, 3)
+    base = current.copy()
+    base[[i, j]] = np.nan
+    costs = np.full(4, np.nan)
+    for k in range(4):
+        pos = base.copy()
+        pos[[i, j]] = x[k]
+        terms = []
+        for n, m in enumerate((i, j)):
+            xm, e = x[k, n], err[k, n]
+            if views[k, n] == 1:  # one view: on its ray, at its first known neighbour's distance
+                c = 0 if np.isfinite(image[0, 2 * k + n, 0]) else 1
+                anchors = [(s, b if a == m else a) for s, (a, b) in enumerate(SEGMENTS)
+                           if m in (a, b) and np.isfinite(pos[b if a == m else a]).all()]
+                if not anchors:
+                    continue
+                s, anchor = anchors[0]
+                xm, e = on_sphere(centres[c], dirs[c, k, n], pos[anchor], float(lengths[s]), previous[m]), 0.0
+            if not np.isfinite(xm).all():
+                continue
+            fit = misfit(m, xm[None], pos, lengths)[0]
+            drift = np.linalg.norm(xm - previous[m]) if np.isfinite(previous[m]).all() else np.nan
+            if np.isnan(fit) and np.isnan(drift):
+                continue
+            terms.append(np.nan_to_num(fit) + REPROJ_WEIGHT * e + DRIFT_WEIGHT * np.nan_to_num(drift))
+        if terms:
+            costs[k] = float(np.mean(terms))
+    return costs
 
 
 def find_swaps(
@@ -96,16 +145,27 @@ def find_swaps(
     points: FloatArray,
     previous: FloatArray,
     pairs: Sequence[tuple[int, int]],
+    lengths: FloatArray = NOMINAL,
+    current: FloatArray | None = None,
 ) -> list[tuple[int, int, int]]:
     """Which camera has which shared-colour pair swapped.
+
+    A pair whose views agree (epipolar distance below :data:`AGREE_PX`)
+    and whose segments fit (:data:`MISFIT`) is left alone. Otherwise each
+    of the four labellings of the pair (as tracked, swapped in either
+    camera, swapped in both) is costed by how well it fits the body
+    (:func:`_labelling_costs`), and the cheapest is taken when it beats the
+    labels as tracked by :data:`SWAP_MARGIN` and :data:`FIT_RATIO`.
 
     Args:
         params : (2, 11) float, the two cameras' DLTs.
         f : (3, 3) float, their fundamental matrix (:func:`fundamental`).
         points : (2, 6, 2) float, this frame's tracked points, nan = lost.
         previous : (6, 3) float, each marker's last known body-frame position
-            (nan = unknown), used where no neighbour is seen.
+            (nan = unknown).
         pairs: marker index pairs that share a colour.
+        lengths : (5,) float, the segment lengths (:data:`armcap.chains.SEGMENTS`).
+        current : (6, 3) float, ``points`` triangulated, if already done.
 
     Returns:
         ``(camera, i, j)`` for each pair to swap in that camera.
@@ -115,37 +175,28 @@ def find_swaps(
     """
     check_shape(points, (2, None, 2), "points")
     swaps = []
-    current: FloatArray | None = None  # this frame's 3D, triangulated only when needed
     for i, j in pairs:
-        (a0, b0), (a1, b1) = points[0, [i, j]], points[1, [i, j]]
-        keep = epipolar_distance(f, np.stack([a0, b0]), np.stack([a1, b1]))
-        cross = epipolar_distance(f, np.stack([b0, a0]), np.stack([a1, b1]))
-        keep_ok, cross_ok = keep[np.isfinite(keep)], cross[np.isfinite(cross)]
-        if cross_ok.size == 0 or cross_ok.max() > AGREE_PX:
-            continue  # the crossed correspondences do not agree either: nothing to fix here
-        if keep_ok.size and keep_ok.max() < SWAP_RATIO * AGREE_PX:
-            continue  # nothing as tracked disagrees (points level with each other agree both ways)
-        # Crossed: triangulate the crossed correspondences (b0, a1) and (a0, b1).
-        image = np.stack([np.stack([b0, a0]), np.stack([a1, b1])])  # (2 cams, 2 points, 2)
-        x, _, _ = triangulate(params, image)
-        # Swapping camera 0 names (b0, a1) i and (a0, b1) j; swapping camera 1 the reverse.
+        seen = np.isfinite(points[:, [i, j], 0])  # (2 cams, 2 markers)
+        if not seen.any(axis=1).all():
+            continue  # a camera that sees neither marker has nothing to swap
+        keep = epipolar_distance(f, points[0, [i, j]], points[1, [i, j]])
+        if seen.all() and keep.max() < AGREE_PX:
+            if current is None:
+                current, _, _ = triangulate(params, points)
+            fit = misfit(i, current[i][None], current, lengths)[0] + misfit(j, current[j][None], current, lengths)[0]
+            if not fit > 2 * MISFIT:
+                continue
         if current is None:
             current, _, _ = triangulate(params, points)
-        cost_c0 = _chain_cost({i: x[0], j: x[1]}, current)
-        cost_c1 = _chain_cost({i: x[1], j: x[0]}, current)
-        if not np.isfinite(cost_c0) or not np.isfinite(cost_c1):  # no neighbours seen: where they were
-            ref_i, ref_j = previous[i], previous[j]
-            cost_c0 = max(np.linalg.norm(x[0] - ref_i), np.linalg.norm(x[1] - ref_j))
-            cost_c1 = max(np.linalg.norm(x[1] - ref_i), np.linalg.norm(x[0] - ref_j))
-            if not min(cost_c0, cost_c1) <= MAX_JUMP:
-                continue  # neither labelling is where the markers were: not a swap
-        swaps.append((0 if cost_c0 <= cost_c1 else 1, i, j))
+        costs = _labelling_costs(params, points, (i, j), current, previous, lengths)
+        if not np.isfinite(costs[0]) or not np.isfinite(costs[1:]).any():
+            continue
+        best = int(np.nanargmin(costs))
+        if best and costs[best] < costs[0] - SWAP_MARGIN and costs[best] < FIT_RATIO * costs[0]:
+            swaps += [(c, i, j) for c in range(2) if LABELLINGS[best][c]]
     return swaps
 
 
-#: A marker whose two views triangulate with a larger RMS reprojection error
-#: (px) has one view on something else.
-REJECT_PX = 12.0
 
 
 def wrong_views(
@@ -153,21 +204,27 @@ def wrong_views(
     points: FloatArray,
     error: FloatArray,
     previous: FloatArray,
+    lengths: FloatArray,
     reject_px: float = REJECT_PX,
 ) -> npt.NDArray[np.bool_]:
-    """The views that disagree with the other camera and with where the marker was.
+    """The views that disagree with the other camera, and with the body.
 
     A marker whose two image points do not meet in 3D (reprojection error
     above ``reject_px``) is followed somewhere else by one camera: a filter
     that jumped to a same-coloured marker whose twin was hidden, or onto a
-    marker-coloured object. The wrong view is the one farther from the
-    projection of the marker's last 3D position.
+    marker-coloured object. Each view alone puts the marker on its ray at
+    its chain neighbour's distance (:func:`armcap.chains.on_sphere`); the
+    wrong view is the one whose point misfits the body more (the segment
+    lengths to the neighbours seen, plus :data:`DRIFT_WEIGHT` times its
+    distance from the marker's last position). Without a neighbour seen,
+    it is the view farther from the projection of the last position.
 
     Args:
         params : (2, 11) float, the two cameras' DLTs.
         points : (2, 6, 2) float, this frame's tracked points, nan = lost.
         error : (6,) float, their RMS reprojection errors (nan = not triangulated).
         previous : (6, 3) float, each marker's last 3D position (nan = unknown).
+        lengths : (5,) float, the segment lengths (:data:`armcap.chains.SEGMENTS`).
         reject_px: the error above which the views disagree.
 
     Returns:
@@ -180,9 +237,78 @@ def wrong_views(
     check_shape(previous, (points.shape[1], 3), "previous")
     wrong = np.zeros(points.shape[:2], bool)
     with np.errstate(invalid="ignore"):
-        bad = np.flatnonzero((error > reject_px) & np.isfinite(previous).all(axis=1))
-    if bad.size:
-        expected = project_all(params, previous[bad])  # (2, b, 2)
-        miss = np.linalg.norm(points[:, bad] - expected, axis=2)  # (2, b)
-        wrong[np.argmax(miss, axis=0), bad] = True
+        bad = np.flatnonzero(error > reject_px)
+    if not bad.size:
+        return wrong
+    current, _, _ = triangulate(params, points)
+    current[bad] = np.nan
+    centres, dirs = rays(params, points)
+    for m in bad:
+        anchors = [(s, b if a == m else a) for s, (a, b) in enumerate(SEGMENTS)
+                   if m in (a, b) and np.isfinite(current[b if a == m else a]).all()]
+        prev = previous[m]
+        if anchors:
+            s, anchor = anchors[0]
+            cost = []
+            for c in range(2):
+                x = on_sphere(centres[c], dirs[c, m], current[anchor], float(lengths[s]), prev)
+                drift = np.linalg.norm(x - prev) if np.isfinite(prev).all() else 0.0
+                cost.append(float(misfit(m, x[None], current, lengths)[0]) + DRIFT_WEIGHT * drift)
+            wrong[int(np.argmax(cost)), m] = True
+        elif np.isfinite(prev).all():
+            miss = np.linalg.norm(points[:, m] - project_all(params, prev[None])[:, 0], axis=1)
+            wrong[int(np.argmax(miss)), m] = True
     return wrong
+
+
+#: Two blobs whose triangulation reprojects worse than this (px) are not one marker.
+LOCATE_PX = 8.0
+#: A located marker's segments miss their lengths by at most this on average (body units).
+LOCATE_TOLERANCE = 12.0
+#: A candidate this close (body units) to a marker of its colour is that marker.
+TWIN_GAP = 15.0
+
+
+def locate(
+    params: FloatArray,
+    blobs: Sequence[FloatArray],
+    marker: int,
+    position: FloatArray,
+    lengths: FloatArray,
+    twins: Sequence[int] = (),
+) -> tuple[FloatArray, tuple[int, int]] | None:
+    """Find a marker both cameras lost among the blobs of its colour.
+
+    Every pair of blobs, one per camera, is triangulated; a pair is the
+    marker when its views meet (:data:`LOCATE_PX`), it sits at the segment
+    lengths from the marker's neighbours (:data:`LOCATE_TOLERANCE`), and it
+    is not a same-coloured marker already known (:data:`TWIN_GAP`). The
+    best fitting pair wins.
+
+    Args:
+        params : (2, 11) float, the two cameras' DLTs.
+        blobs: per camera, (k_c, 2) float blob centres (pinhole pixels).
+        marker: the marker's index.
+        position : (6, 3) float, this frame's markers (nan = unknown).
+        lengths : (5,) float, the segment lengths.
+        twins: the markers sharing ``marker``'s colour.
+
+    Returns:
+        the marker's (3,) position and the pair's blob indices, or None
+        when no pair fits (or no neighbour is known).
+    """
+    b0, b1 = (np.asarray(b, dtype=np.float64).reshape(-1, 2) for b in blobs)
+    if not len(b0) or not len(b1):
+        return None
+    i0, i1 = (a.ravel() for a in np.meshgrid(np.arange(len(b0)), np.arange(len(b1)), indexing="ij"))
+    x, err, _ = triangulate(params, np.stack([b0[i0], b1[i1]]))
+    with np.errstate(invalid="ignore"):
+        ok = (err < LOCATE_PX) & (misfit(marker, x, position, lengths) < LOCATE_TOLERANCE)
+        for t in twins:
+            if np.isfinite(position[t]).all():
+                ok &= np.linalg.norm(x - position[t], axis=1) > TWIN_GAP
+    if not ok.any():
+        return None
+    cost = np.where(ok, misfit(marker, x, position, lengths), np.inf)
+    best = int(np.argmin(cost))
+    return x[best], (int(i0[best]), int(i1[best]))

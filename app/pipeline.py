@@ -19,7 +19,7 @@ from .calibration.poses import average_pose_points, calibrate_poses
 from .calibration.triangulate import confidence_from_error, project_all, triangulate
 from .chains import SegmentLengths, place_single_view
 from .errors import ArmcapError
-from .identity import find_swaps, fundamental, wrong_views
+from .identity import find_swaps, fundamental, locate, wrong_views
 from .markers import MARKERS, RGB
 from .hold import BACK, EASE, HOLD, PoseHold
 from .hold import REST_POSE as _ARM_REST
@@ -177,40 +177,61 @@ class Pipeline:
         state = self.tracker.update(images)
         self.timer.add("track", clock() - t0)
         t1 = clock()
-        if self._fundamental is not None:
-            for camera, i, j in find_swaps(self.params, self._fundamental, self.calibration.undistort(state.points),
-                                           self._previous, self._pairs):
-                self.tracker.swap(camera, i, j)
-                for arr in (state.points, state.confidence, state.lost):
-                    arr[camera, [i, j]] = arr[camera, [j, i]]
         self._triangulate(state)
         self.timer.add("triangulate", clock() - t1)
         self.timer.frames += 1
         return state
 
     def _triangulate(self, state: TrackState) -> None:
-        """Fill ``state.position`` and ``state.error``, dropping views that disagree."""
+        """Fill ``state.position`` and ``state.error``, fixing the views first."""
         points = self.calibration.undistort(state.points)  # pinhole pixels, what self.params project to
         x, err, _ = triangulate(self.params, points)
-        if len(self.params) == 2:
-            wrong = wrong_views(self.params, points, err, self._previous)
-            if wrong.any():
-                for camera, marker in zip(*np.nonzero(wrong)):
-                    self.tracker.mark_lost(int(camera), int(marker))
-                state.points[wrong], state.confidence[wrong], state.lost[wrong] = np.nan, 0.0, True
-                points[wrong] = np.nan
+        if len(self.params) != 2:
+            state.position, state.error = x, err
+            return
+        if self._fundamental is not None:
+            swaps = find_swaps(self.params, self._fundamental, points, self._previous, self._pairs,
+                               self.lengths.lengths, current=x)
+            for camera, i, j in swaps:
+                self.tracker.swap(camera, i, j)
+                for arr in (state.points, state.confidence, state.lost, points):
+                    arr[camera, [i, j]] = arr[camera, [j, i]]
+            if swaps:
                 x, err, _ = triangulate(self.params, points)
-            self.lengths.update(x[None], err[None])
+        wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths)
+        if wrong.any():
+            for camera, marker in zip(*np.nonzero(wrong)):
+                self.tracker.mark_lost(int(camera), int(marker))
+            state.points[wrong], state.confidence[wrong], state.lost[wrong] = np.nan, 0.0, True
+            points[wrong] = np.nan
+            x, err, _ = triangulate(self.params, points)
+        self.lengths.update(x[None], err[None])
         known = np.isfinite(x[:, 0])
         self._previous[known] = x[known]
         self._age = np.where(known, 0, self._age + 1)
-        if len(self.params) == 2:
-            recent = np.where((self._age <= RECENT)[:, None], self._previous, np.nan)
-            x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
-            err[placed] = np.nan
-            expected = self.calibration.distort(project_all(self.params, x))  # (c, 6, 2) tracked pixels
-            self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
+        recent = np.where((self._age <= RECENT)[:, None], self._previous, np.nan)
+        x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
+        err[placed] = np.nan
+        expected = self.calibration.distort(project_all(self.params, x))  # (c, 6, 2) tracked pixels
+        for m in np.flatnonzero(state.lost.all(axis=0)):
+            expected[:, m] = self._locate(int(m), x)
+        self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
         state.position, state.error = x, err
+
+    def _locate(self, marker: int, position: FloatArray) -> FloatArray:
+        """Where the blobs put a marker both cameras lost: (c, 2) tracked pixels, nan if nowhere."""
+        blobs = [self.tracker.blobs(c, marker) for c in range(2)]
+        k = max(len(b) for b in blobs)
+        padded = np.full((2, k, 2), np.nan)
+        for c, b in enumerate(blobs):
+            padded[c, : len(b)] = b
+        ideal = self.calibration.undistort(padded)
+        found = locate(self.params, [ideal[c, : len(b)] for c, b in enumerate(blobs)],
+                       marker, position, self.lengths.lengths, self.tracker.model.members(marker))
+        if found is None:
+            return np.full((2, 2), np.nan)
+        _, (i0, i1) = found
+        return np.stack([blobs[0][i0], blobs[1][i1]])
 
     def solve(self, states: Sequence[TrackState], frames: Sequence[int], times: Sequence[float]) -> list[FrameResult]:
         """Triangulate and solve tracked frames, all at once (eqs. 11-19).

@@ -183,6 +183,7 @@ class Tracker:
         self.lost_for = np.zeros(k, np.intp)  # frames each filter has been lost
         self.hints: FloatArray = np.full((k, 2), np.nan)  # where the other views expect a lost marker
         self._blob_cache: dict[tuple, tuple[FloatArray, FloatArray]] = {}
+        self._images: list[Image] = []  # this frame's, for blobs()
 
     # -- set-up ---------------------------------------------------------------
 
@@ -322,6 +323,7 @@ class Tracker:
         imgs = self._check(images)
         self.frame += 1
         self._blob_cache.clear()
+        self._images = imgs
         if self.follow_light and self.frame % LIGHT_EVERY == 0:
             self._follow_light(imgs)
         bank.predict()
@@ -501,6 +503,20 @@ class Tracker:
     def mark_lost(self, camera: int, marker: int) -> None:
         """Drop one filter into recovery from the next frame on."""
         self.lost[camera * N_MARKERS + marker] = True
+
+    def blobs(self, camera: int, marker: int) -> FloatArray:
+        """Centres of the blobs of a marker's colour in this frame's image of a camera.
+
+        The whole-image search of recovery (shared with it, made once a
+        frame), without the T-pose background clutter.
+
+        Returns:
+            (k, 2) float pixel centres, largest blob first.
+        """
+        centres, areas = self._blobs(camera, self._images[camera], marker, None, WIDE_STEP)
+        k = camera * N_MARKERS + marker
+        keep = [i for i in range(len(areas)) if not self._is_clutter(k, centres[i], areas[i])]
+        return centres[keep]
 
     def hint(self, expected: FloatArray) -> None:
         """Where the other cameras expect each marker (e.g. its 3D position projected).

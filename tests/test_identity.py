@@ -6,6 +6,7 @@ import numpy as np
 from armcap.calibration.dlt import solve_dlt
 from armcap.calibration.poses import POSE_TARGETS
 from armcap.identity import epipolar_distance, find_swaps, fundamental
+from armcap.chains import NOMINAL
 from armcap.markers import INDEX
 
 K = np.array([[450.0, 0.0, 320.0], [0.0, 450.0, 240.0], [0.0, 0.0, 1.0]])
@@ -83,14 +84,53 @@ def test_a_view_on_something_else_is_the_one_dropped():
         bad = uv.copy()
         bad[cam, INDEX["right_hand"]] += [45.0, 30.0]
         _, err, _ = triangulate(p, bad)
-        wrong = wrong_views(p, bad, err, body)
+        wrong = wrong_views(p, bad, err, body, NOMINAL)
         expected = np.zeros((2, 6), bool)
         expected[cam, INDEX["right_hand"]] = True
         np.testing.assert_array_equal(wrong, expected)
     # Views that agree, or a marker with no earlier position, drop nothing.
     _, err, _ = triangulate(p, uv)
-    assert not wrong_views(p, uv, err, body).any()
+    assert not wrong_views(p, uv, err, body, NOMINAL).any()
     bad = uv.copy()
     bad[0, INDEX["right_hand"]] += [45.0, 30.0]
     _, err, _ = triangulate(p, bad)
-    assert not wrong_views(p, bad, err, np.full((6, 3), np.nan)).any()
+    # Without an earlier position or a neighbour seen, nothing tells which view is wrong.
+    lone = bad.copy()
+    lone[:, INDEX["right_elbow"]] = np.nan
+    _, err, _ = triangulate(p, lone)
+    assert not wrong_views(p, lone, err, np.full((6, 3), np.nan), NOMINAL).any()
+
+
+def test_a_pair_swapped_in_both_cameras_is_found_from_the_lengths():
+    p = params()
+    f = fundamental(*p)
+    body = POSE_TARGETS[3]  # elbows in: the left elbow hangs far below the right shoulder
+    uv = project(body)
+    swapped = uv.copy()
+    swapped[:, [RS, LE]] = swapped[:, [LE, RS]]
+    assert find_swaps(p, f, swapped, body, [(RS, LE)]) == [(0, RS, LE), (1, RS, LE)]
+    assert find_swaps(p, f, uv, body, [(RS, LE)]) == []
+
+
+def test_a_marker_both_cameras_lost_is_found_among_its_colours_blobs():
+    """The left elbow, lost in both views, among pink blobs: the right shoulder and a pink cushion."""
+    from armcap.identity import locate
+
+    p = params()
+    body = POSE_TARGETS[3].copy()
+    cushion = np.array([[60.0, -40.0, -60.0]])
+    truth = project(np.concatenate([body, cushion]))  # (2, 7, 2)
+    pink = [truth[c, [RS, LE, 6]][[2, 0, 1] if c else [0, 1, 2]] for c in range(2)]
+    position = body.copy()
+    position[LE] = np.nan
+    found = locate(p, pink, LE, position, NOMINAL, twins=[RS, LE])
+    assert found is not None
+    x, (i0, i1) = found
+    np.testing.assert_allclose(x, body[LE], atol=1e-6)
+    assert (i0, i1) == (1, 2)
+    # Without its neighbours known, or without its blob, it is not found.
+    unknown = position.copy()
+    unknown[[INDEX["left_shoulder"], INDEX["left_hand"]]] = np.nan
+    assert locate(p, pink, LE, unknown, NOMINAL, twins=[RS, LE]) is None
+    assert locate(p, [b[[0, 2]] if c == 0 else b[[0, 1]] for c, b in enumerate(pink)], LE, position, NOMINAL,
+                  twins=[RS, LE]) is None
