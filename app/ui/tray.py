@@ -144,12 +144,13 @@ class TrayController(QObject):
             self.tray = QSystemTrayIcon(state_icon(None))
             self.tray.setContextMenu(self.menu)
             self.tray.show()
-        else:
-            self.window = ControlWindow(self)
-            self.window.show()
         self.timer = QTimer(self)
         self.timer.setInterval(REFRESH_MS)
         self.timer.timeout.connect(self.refresh)
+        if not tray:
+            self.window = ControlWindow(self)
+            self.window.destroyed.connect(self._window_gone)
+            self.window.show()
         self.timer.start()
         self.refresh()
 
@@ -315,7 +316,13 @@ class TrayController(QObject):
                 if was_sending:
                     self.start_streaming()
 
+    def _window_gone(self) -> None:
+        self.timer.stop()
+        self.window = None
+        self._stop_engine()
+
     def quit(self) -> None:
+        self.timer.stop()
         self._stop_engine()
         if self.tray is not None:
             self.tray.hide()

@@ -171,9 +171,15 @@ class CameraView(QWidget):
                 p.setPen(Qt.PenStyle.NoPen)
                 p.setBrush(self._colours[m])
                 p.drawEllipse(c, DOT_RADIUS, DOT_RADIUS)
-                if self._labels:
+                if self._labels:  # names alternate above and below, so neighbours do not overlap
+                    text = MARKERS[m].replace("_", " ")
+                    width = p.fontMetrics().horizontalAdvance(text)
+                    dy = -14.0 if m % 2 == 0 else 14.0 + p.fontMetrics().ascent()
+                    at = c + QPointF(-width / 2.0, dy)
+                    p.setPen(QColor(0, 0, 0, 200))
+                    p.drawText(at + QPointF(1.0, 1.0), text)
                     p.setPen(QColor(255, 255, 255))
-                    p.drawText(c + QPointF(10.0, -8.0), MARKERS[m].replace("_", " "))
+                    p.drawText(at, text)
         self._caption(p)
         p.end()
 

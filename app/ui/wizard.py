@@ -374,6 +374,10 @@ class PosePage(QWizardPage):
         return self.wiz.state.windows[self.pose] is not None
 
 
+def _angle(value: float) -> str:
+    return f"{value:.0f}°" if np.isfinite(value) else "not seen"
+
+
 class ResultPage(QWizardPage):
     """Step 9: each camera's reprojection error, the angle check, advice; Finish saves."""
 
@@ -404,11 +408,13 @@ class ResultPage(QWizardPage):
                               "in every pose.</p>")
             self.completeChanged.emit()
             return
-        st.check = check = check_calibration(st.calibration, st.image_points)
+        # The check rebuilds every tracked marker, the faint ones too (calibration kept the confident ones only).
+        seen = average_pose_points(track, None, frames, window=POSE_WINDOW)
+        st.check = check = check_calibration(st.calibration, seen)
         rows = "".join(f"<tr><td>{name} camera</td><td>{cam.rms_px:.2f} px</td><td>{cam.n_points} points</td></tr>"
                        for name, cam in zip(("left", "right"), st.calibration.cameras))
         angles = "".join(
-            f"<tr><td>{POSES[k][0]}</td><td>{a[0]:.0f}°</td><td>{a[1]:.0f}°</td><td>{ideal:.0f}°</td></tr>"
+            f"<tr><td>{POSES[k][0]}</td><td>{_angle(a[0])}</td><td>{_angle(a[1])}</td><td>{ideal:.0f}°</td></tr>"
             for k, (a, ideal) in enumerate(zip(check.angles, (180, 180, 180, 90))))
         advice = "".join(f"<li>{a}</li>" for a in check.advice) or "<li>Looks good: press Finish to save it.</li>"
         self.setSubTitle("Reprojection error per camera, and the elbow angles of the four poses rebuilt in 3D.")
