@@ -110,3 +110,5 @@ def test_profiles_menu_switches_the_active_profile(qtbot, sim_profile) -> None:
     controller.start_action.trigger()  # not calibrated: a warning, no engine
     assert controller.engine is None and "Calibrate" in controller.last_warning
     assert "not calibrated" in controller.tooltip()
+    controller.quit_action.trigger()
+    assert not controller.timer.isActive()
