@@ -29,6 +29,8 @@ Run: ``nice python benchmarks/bench_solve.py [--seeds 0 1 2] [--no-pipeline]``
    300 units/s (steady lag), and the lag that best aligns the filtered with
    the raw hand tracks of a processed ``slow`` session (least squares over
    shifts, 1 ms steps), with the jitter and truth error it trades for it.
+3. Milliseconds per frame of the solvers, the hold and the filter (rerun on
+   an idle machine before quoting them).
 
 Sessions are cached in benchmarks/out/; results go to benchmarks/out/solve.json.
 """
@@ -213,6 +215,35 @@ def run_latency(min_cutoff: float = MIN_CUTOFF, beta: float = BETA) -> dict:
     return out
 
 
+def run_timing(repeats: int = 3) -> dict:
+    """Milliseconds per frame of each step on an elbows session's truth, in 32-frame batches and one by one."""
+    import time
+
+    from armcap.hold import PoseHold
+    from armcap.sim import Session
+    from armcap.solve import ArmSolver
+    p = Session("elbows", seed=0).truth.points3d
+    t = np.arange(len(p)) / FPS
+    q = ArmSolver().solve(p)
+    steps = {
+        "minimal": (lambda: ArmSolver("minimal"), lambda o, i, n: o.solve(p[i:i + n])),
+        "twist": (lambda: ArmSolver(), lambda o, i, n: o.solve(p[i:i + n])),
+        "hold": (lambda: PoseHold(ARM_BONES), lambda o, i, n: o.apply(t[i:i + n], q[i:i + n])),
+        "one_euro": (lambda: OneEuroFilter(), lambda o, i, n: o.filter(t[i:i + n], p[i:i + n])),
+    }
+    out: dict = {}
+    for name, (make, step) in steps.items():
+        for size in (32, 1):
+            best = np.inf
+            for _ in range(repeats):
+                obj, t0 = make(), time.perf_counter()
+                for i in range(0, len(p), size):
+                    step(obj, i, size)
+                best = min(best, (time.perf_counter() - t0) / len(p) * 1000.0)
+            out[f"{name}_{size}"] = best
+    return out
+
+
 def _row(name: str, r: dict) -> str:
     return (f"| {name} | {100 * r['free_median']:.2f}% / {100 * r['free_p95']:.2f}% | "
             f"{100 * r['hinge_median']:.2f}% / {100 * r['hinge_p95']:.2f}% | "
@@ -258,6 +289,9 @@ def main() -> None:
     print(f"slow-s0 hands: best-aligning lag {', '.join(f'{v:.0f}' for v in lat['slow_lag_ms'])} ms; frame-to-frame "
           f"jitter (2nd difference, median) {lat['slow_jitter_raw']:.2f} -> {lat['slow_jitter_filtered']:.2f} units; "
           f"error to truth (median) {lat['slow_error_raw']:.2f} -> {lat['slow_error_filtered']:.2f} units")
+    tm = results["timing"] = run_timing()
+    print("\nms per frame (best of 3; 32-frame batches / one frame at a time): "
+          + "; ".join(f"{k} {tm[k + '_32']:.3f} / {tm[k + '_1']:.3f}" for k in ("minimal", "twist", "hold", "one_euro")))
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "solve.json").write_text(json.dumps(results, indent=2))
 
