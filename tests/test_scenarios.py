@@ -81,6 +81,9 @@ def test_distractors_marker_coloured_away_from_markers() -> None:
             for f, img in zip(frames, images):
                 mask = _hue_mask(img[c], parse_colour(s.colours[marker]))
                 assert _away_from_markers(mask, s.truth.image[f, c]) > 150, (c, marker, f)
+        # nor the mug near the red glove in any calibration pose
+        hand = s.truth.image[s.pose_frames, c, INDEX["right_hand"]]
+        assert np.linalg.norm(hand - cam.project(mug), axis=1).min() > 50.0
     # the slow scenario's room has no such region
     plain = Session("slow", seconds=12, seed=1)
     for c, img in enumerate(plain.render(0)):

@@ -100,7 +100,7 @@ def lighting(ctx: Context) -> None:
 
 #: distractor: a red mug on the desk (centre x, z; radius, height) and a pink cushion behind the
 #: performer's left side (centre, semi-axes), world metres.
-MUG = (-0.22, 0.30, 0.042, 0.10)
+MUG = (-0.34, 0.32, 0.042, 0.10)
 CUSHION = ((0.34, -0.21, -0.24), (0.17, 0.095, 0.05))
 
 
@@ -120,7 +120,8 @@ def distractor(ctx: Context) -> None:
     """Marker-coloured objects in the room, visible all session, and motion that passes them.
 
     The mug (:data:`MUG`, the right glove's red) stands on the desk to the
-    performer's right; the cushion (:data:`CUSHION`, the pink of the right
+    performer's right, 60+ px in the images from the right glove in every
+    calibration pose; the cushion (:data:`CUSHION`, the pink of the right
     shoulder and left elbow) sits behind the left shoulder, beside the
     torso, just below the shoulder bands in the T-pose. Between ``slow``
     moves the right hand reaches to the mug (its centre 6-14 cm from the
