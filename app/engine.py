@@ -17,6 +17,8 @@ Without a calibration the engine only tracks (the calibration wizard).
 
 from __future__ import annotations
 
+import functools
+import inspect
 import queue
 import threading
 import time
@@ -127,6 +129,19 @@ def _source_status(source: FrameSource | None) -> str | None:
     except Exception:  # a status line must never stop the engine
         return None
     return None if value is None else str(value)
+
+
+def _takes_tracking(sender: object) -> bool:
+    """Whether ``sender.send`` takes ``tracking=`` (:class:`armcap.protocol.sender.VmcStream` does)."""
+    return _class_takes_tracking(type(sender))
+
+
+@functools.lru_cache(maxsize=16)
+def _class_takes_tracking(cls: type) -> bool:
+    try:
+        return "tracking" in inspect.signature(cls.send).parameters  # type: ignore[attr-defined]
+    except (AttributeError, TypeError, ValueError):
+        return False
 
 
 def _read(source: FrameSource) -> tuple[list[Image] | None, float]:
@@ -350,7 +365,8 @@ class Engine:
                 try:
                     images, arrival = _read(source)
                 except LiveError as exc:  # the live source reopens its own cameras: read on
-                    self._set(error=str(exc), status="a camera is lost, reopening it")
+                    self._set(error=str(exc), status="a camera is lost, reopening it",
+                              source_status=_source_status(source))
                     continue
                 except (ArmcapError, OSError) as exc:
                     self._set(error=f"{exc}; reopening", status="source lost, reopening")
@@ -455,7 +471,11 @@ class Engine:
                 if result is not None and self._sending:
                     sender = self._sender(sender)
                     if sender is not None:
-                        sender.send(result.bones, result.time)  # type: ignore[attr-defined]
+                        if _takes_tracking(sender):  # a VmcStream: the OK flag says whether all six are tracked
+                            sender.send(result.bones, result.time,  # type: ignore[attr-defined]
+                                        tracking=result.tracked == len(MARKERS))
+                        else:
+                            sender.send(result.bones, result.time)  # type: ignore[attr-defined]
                         sent = True
                 done = time.perf_counter()
                 if state.lost.all():

@@ -119,3 +119,27 @@ def test_bad_arguments() -> None:
         Engine(lambda: None, {"right_hand": "#ff0000"})  # type: ignore[arg-type, return-value]
     with pytest.raises(EngineError, match="both"):
         source_opener([CameraConfig("sim"), CameraConfig(0)])
+
+
+def test_a_live_camera_that_goes_away_is_reported_and_comes_back(videos, session) -> None:
+    from armcap.live import LivePair
+
+    left, right = videos
+    cams = [CameraConfig(str(left)), CameraConfig(str(right))]  # video files paced as cameras
+    engine = Engine(lambda: LivePair(cams, timeout=0.4, retry=0.2), session.colours, true_calibration(session),
+                    particles=300)
+    with engine:
+        wait_for(lambda: engine.stats().frames >= 5 and engine.stats().source_status is not None)
+        assert "open" in engine.stats().source_status
+        gone = left.with_suffix(".away")
+        os.rename(left, gone)  # the file ends and cannot be opened again
+        try:
+            wait_for(lambda: engine.stats().status.startswith("a camera is lost"))
+            stats = engine.stats()
+            assert "does not exist" in stats.error and "left.mp4" in stats.error
+            assert "left.mp4" in stats_line(stats)
+        finally:
+            os.rename(gone, left)
+        frames = engine.stats().frames
+        wait_for(lambda: engine.stats().frames > frames + 10 and engine.stats().error is None)
+        assert engine.stats().status == "tracking"

@@ -31,8 +31,8 @@ class _Shared:
     def __init__(self, stream: Any) -> None:
         self.stream = stream
 
-    def send(self, bones: Any, time: float) -> int:
-        return int(self.stream.send(bones, time))
+    def send(self, bones: Any, time: float, *, tracking: bool = True) -> int:
+        return int(self.stream.send(bones, time, tracking=tracking))
 
     def close(self) -> None:
         pass
