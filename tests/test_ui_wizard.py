@@ -64,6 +64,14 @@ def test_wizard_runs_to_a_saved_calibration_on_the_simulator(qtbot) -> None:
     _next(qtbot, wizard)  # -> T-pose (the simulator starts over in its T-pose)
     assert isinstance(wizard.currentPage(), TPosePage)
     qtbot.waitUntil(wizard.currentPage().isComplete, timeout=20000)
+    first_engine = wizard.engine
+    # Back and Next again redo the step: a new search for the T-pose, the simulator from its start.
+    wizard.button(QWizard.WizardButton.BackButton).click()
+    assert isinstance(wizard.currentPage(), ColoursPage)
+    wizard.button(QWizard.WizardButton.NextButton).click()
+    assert wizard.state.tpose is None and not wizard.currentPage().isComplete()
+    assert wizard.engine is not first_engine and not first_engine.running
+    qtbot.waitUntil(wizard.currentPage().isComplete, timeout=20000)
     qtbot.wait(60)
     _shot(wizard, "wizard-4-tpose")
     for k in range(4):
