@@ -112,3 +112,13 @@ def test_profiles_menu_switches_the_active_profile(qtbot, sim_profile) -> None:
     assert "not calibrated" in controller.tooltip()
     controller.quit_action.trigger()
     assert not controller.timer.isActive()
+
+
+def test_armcap_alone_without_a_display_says_so_in_one_line(monkeypatch, capsys) -> None:
+    from armcap.cli import main
+    for name in ("DISPLAY", "WAYLAND_DISPLAY", "QT_QPA_PLATFORM"):
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setattr("sys.platform", "linux")
+    assert main([]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("armcap: error: no display found")
