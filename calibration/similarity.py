@@ -10,10 +10,12 @@ numbers, a similarity ``X_body = s Q (X - o)``:
   (the shoulders do not move between them);
 - ``s``: 100 over the shoulder width (the adjustment's length if given, else
   the poses');
-- ``Q``: the rotation that best takes the poses' points onto their targets
-  (Kabsch), turned about the origin so that +X is exactly the measured
-  right-to-left shoulder direction; a pose held a few degrees off moves
-  one point of many and the frame hardly at all.
+- ``Q``: the rotation that best takes the poses' arm segment *directions*
+  onto the targets' (Kabsch on unit vectors: a performer whose upper arm is
+  8% shorter than nominal does not tilt the frame, as fitting the points
+  would in pose 4), turned about the origin so that +X is exactly the
+  measured right-to-left shoulder direction; a pose held a few degrees off
+  turns one direction of sixteen and the frame by a fraction of that.
 """
 
 from __future__ import annotations
@@ -37,6 +39,17 @@ def kabsch(source: FloatArray, target: FloatArray) -> FloatArray:
     u, _, vt = np.linalg.svd(h)
     d = np.sign(np.linalg.det(vt.T @ u.T))
     return vt.T @ np.diag([1.0, 1.0, d]) @ u.T
+
+
+def _directions(points: FloatArray) -> FloatArray:
+    """(4 * 4, 3) float: the unit vector of each arm segment (upper arm, forearm per chain) in each pose."""
+    out = []
+    for shoulder, elbow, hand in CHAINS:
+        for a, b in ((shoulder, elbow), (elbow, hand)):
+            v = points[:, b] - points[:, a]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out.append(v / np.linalg.norm(v, axis=1, keepdims=True))
+    return np.concatenate(out)
 
 
 def body_similarity(
@@ -72,12 +85,11 @@ def body_similarity(
     if not width > 0:
         raise CalibrationError("the shoulders coincide: the body frame has no scale")
     scale = 100.0 / width
-    ok = np.isfinite(pts).all(axis=2)
-    src = (pts[ok] - origin) * scale
-    dst = tgt[ok]
-    if len(src) < 3:
-        raise CalibrationError(f"only {len(src)} pose points reconstructed: the body frame has no axes")
-    q = kabsch(src, dst)
+    src, dst = _directions(pts), _directions(tgt)
+    ok = np.isfinite(src).all(axis=1) & np.isfinite(dst).all(axis=1)
+    if ok.sum() < 2:
+        raise CalibrationError(f"only {int(ok.sum())} arm segments reconstructed in the poses: the body frame has no axes")
+    q = kabsch(src[ok], dst[ok])
     # Keep the fit's up direction, but make +X exactly the shoulder line.
     x = across / np.linalg.norm(across)
     y = q.T @ np.array([0.0, 1.0, 0.0])  # the fit's body +Y in world coordinates
