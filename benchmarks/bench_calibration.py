@@ -18,6 +18,12 @@ with each calibration; then, against the simulator's truth:
   focal lengths against the true ones;
 - ``angle-check`` (paper sec. 6.2): mean elbow-angle errors of the arms
   held at 90 and at 180 degrees.
+
+Each figure is given twice: through the whole pipeline (tracked markers),
+and with the simulator's true (distorted) image points triangulated through
+the same calibration, which leaves only the calibration's own error (the
+tracker's, 2-4 px on the bands, is the rest). ``--ideal-only`` recomputes
+the second from the calibration files a previous run left.
 """
 
 from __future__ import annotations
@@ -84,6 +90,27 @@ def tracker_noise(image: np.ndarray, truth: np.lib.npyio.NpzFile, frames: slice)
     return [float(np.sqrt(np.mean(err[:, k][ok[:, k]] ** 2))) for k in range(err.shape[1])]
 
 
+def ideal_positions(calib_path: Path, truth: np.lib.npyio.NpzFile) -> np.ndarray:
+    """(n, 6, 3): the true image points triangulated through a calibration."""
+    from armcap.calibration.triangulate import triangulate
+
+    calib = load_calibration(calib_path)
+    image = truth["image"]
+    flat = image.transpose(1, 0, 2, 3).reshape(image.shape[1], -1, 2)
+    x, _, _ = triangulate(calib.params, calib.undistort(flat))
+    return x.reshape(len(image), -1, 3)
+
+
+def ideal(scenario: str, seed: int, label: str) -> dict:
+    folder = session(scenario, seed)
+    truth = np.load(folder / "truth.npz")
+    start, end = session_info(folder)["motion_range"]
+    position = ideal_positions(folder / f"calibration-{label}.json", truth)
+    if scenario == "angle-check":
+        return angle_errors(position, truth)
+    return pose_errors(position[start:end], truth["points3d"][start:end]).summary()
+
+
 def run(scenario: str, seed: int) -> dict:
     folder = session(scenario, seed)
     info = session_info(folder)
@@ -109,6 +136,7 @@ def run(scenario: str, seed: int) -> dict:
             row["refine_s"] = calib.report["seconds"] if calib.report else float("nan")
             row["lengths"] = calib.report["lengths"] if calib.report else {}
         out[label] = row
+        out[f"{label}_ideal"] = ideal(scenario, seed, label)
     return out
 
 
@@ -116,7 +144,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, nargs="*", default=[0, 1, 2])
     parser.add_argument("--angle-seeds", type=int, nargs="*", default=[0, 1, 2])
+    parser.add_argument("--ideal-only", action="store_true",
+                        help="only the true-image-point figures, from the calibration files of a previous run")
     args = parser.parse_args()
+    if args.ideal_only:
+        print_ideal([{"seed": s, **{f"{lb}_ideal": ideal("slow", s, lb) for lb in ("dlt", "refined")}} for s in args.seeds],
+                    [{"seed": s, **{f"{lb}_ideal": ideal("angle-check", s, lb) for lb in ("dlt", "refined")}}
+                     for s in args.angle_seeds])
+        return
     slow = [run("slow", s) for s in args.seeds]
     angle = [run("angle-check", s) for s in args.angle_seeds]
 
@@ -146,8 +181,29 @@ def main() -> None:
               f"{np.mean([r[label]['angle_180'] for r in angle]):.2f} deg at 180; slow median "
               f"{np.mean([r[label]['direction_median'] for r in slow]):.2f}, p95 "
               f"{np.mean([r[label]['direction_p95'] for r in slow]):.2f} deg (mean over seeds)")
+    print_ideal(slow, angle)
     OUT.mkdir(parents=True, exist_ok=True)
     (OUT / "calibration.json").write_text(json.dumps({"slow": slow, "angle_check": angle}, indent=2))
+
+
+def print_ideal(slow: list[dict], angle: list[dict]) -> None:
+    """The calibration-only table (true image points); pose-only DLT / refined."""
+    print("\ncalibration alone (true image points through each calibration); pose-only DLT / refined:")
+    print("| session | direction median | direction p95 | angle error at 90 | angle error at 180 |")
+    print("| --- | --- | --- | --- | --- |")
+    for r in slow:
+        d, f = r["dlt_ideal"], r["refined_ideal"]
+        print(f"| slow s{r['seed']} | {d['direction_median']:.2f} / {f['direction_median']:.2f} deg | "
+              f"{d['direction_p95']:.2f} / {f['direction_p95']:.2f} deg | | |")
+    for r in angle:
+        d, f = r["dlt_ideal"], r["refined_ideal"]
+        print(f"| angle-check s{r['seed']} | | | {d['angle_90']:.2f} / {f['angle_90']:.2f} deg | "
+              f"{d['angle_180']:.2f} / {f['angle_180']:.2f} deg |")
+    for label in ("dlt", "refined"):
+        k = f"{label}_ideal"
+        print(f"{label}: mean over seeds: direction median {np.mean([r[k]['direction_median'] for r in slow]):.2f}, "
+              f"p95 {np.mean([r[k]['direction_p95'] for r in slow]):.2f}; angle "
+              f"{np.mean([r[k]['angle_90'] for r in angle]):.2f} at 90, {np.mean([r[k]['angle_180'] for r in angle]):.2f} at 180")
 
 
 if __name__ == "__main__":
