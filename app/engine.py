@@ -468,6 +468,9 @@ class Engine:
                 snap.state, snap.result = state, result
                 snap.particles = result.particles if result is not None else worker.particles  # type: ignore[union-attr]
                 sent = False
+                if not self._sending and sender is not None:
+                    sender.close()  # type: ignore[attr-defined]  # a stream's keep-alive would go on sending
+                    sender = None
                 if result is not None and self._sending:
                     sender = self._sender(sender)
                     if sender is not None:

@@ -91,8 +91,14 @@ def test_start_and_stop_in_the_menu_start_and_stop_vmc(qtbot, sim_profile, recei
         controller.menu.grab().save(os.path.join(SHOTS, "tray-menu.png"))
         controller.window.grab().save(os.path.join(SHOTS, "tray-window.png"))
 
-    controller.stop_action.trigger()
+    controller.preview_action.trigger()  # the preview shows the running engine
+    assert controller.preview.isVisible() and controller.preview.engine is controller.engine
+    qtbot.waitUntil(lambda: controller.preview.frames_drawn > 0, timeout=10000)
+    controller.stop_action.trigger()  # streaming stops; tracking goes on for the open preview
     _count(receiver, 0.3, qtbot)  # what was in flight
+    assert _count(receiver, 0.5, qtbot) == 0 and controller.engine is not None and controller.engine.running
+    controller.preview.close()  # ... and stops with it
+    assert controller.engine is None
     assert _count(receiver, 0.8, qtbot) == 0
     assert controller.engine is None and "not streaming" in controller.tooltip()
     assert controller.start_action.isEnabled()

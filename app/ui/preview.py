@@ -11,7 +11,7 @@ import time
 from collections import deque
 from typing import Callable
 
-from PySide6.QtCore import QTimer
+from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QFileDialog, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
 from ..engine import Engine, EngineStats, Snapshot
@@ -47,10 +47,15 @@ def stats_line(stats: EngineStats, shown_fps: float | None = None) -> str:
 class PreviewWindow(QWidget):
     """Two camera views above the avatar, fed by an :class:`Engine`.
 
+    Signals:
+        closed(): the window was closed (the tray stops tracking that only the preview needed).
+
     Args:
         engine: the running (or later started) engine to show.
         avatar: the model to move (the built-in humanoid by default).
     """
+
+    closed = Signal()
 
     def __init__(self, engine: Engine, avatar: Avatar | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -154,6 +159,7 @@ class PreviewWindow(QWidget):
     def closeEvent(self, event) -> None:  # noqa: N802 (Qt)
         self.timer.stop()
         super().closeEvent(event)
+        self.closed.emit()
 
     def showEvent(self, event) -> None:  # noqa: N802 (Qt)
         self.timer.start()

@@ -263,6 +263,7 @@ class TrayController(QObject):
         if self.preview is None:
             self.preview = PreviewWindow(engine)
             self.preview.avatar_chosen = self._remember_avatar
+            self.preview.closed.connect(self._preview_closed)
             try:
                 saved = profiles.load_settings().get("avatar")
             except ArmcapError:
@@ -273,6 +274,11 @@ class TrayController(QObject):
             self.preview.set_engine(engine)
         self.preview.show()
         self.preview.raise_()
+
+    def _preview_closed(self) -> None:
+        if self.engine is not None and not self.engine.sending:
+            self._stop_engine()  # it only tracked for the preview
+        self.refresh()
 
     def _remember_avatar(self, path: str) -> None:
         try:
