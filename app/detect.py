@@ -6,7 +6,8 @@ column; runs of columns with many candidates are column bands; inside each
 band the candidates are counted per row, and runs of rows are the regions.
 The regions are then given to the six markers by colour and by the T-pose's
 left-to-right image order (right_hand ... left_hand), which tells apart two
-markers of one colour.
+markers of one colour, preferring large regions on the line of the arms
+(a marker-coloured object off it gives way to the band on it).
 
 ``find_blobs`` (used for recovery, sec. 3.3) takes the connected components
 of one colour's candidate mask, optionally inside a region of interest and
@@ -99,19 +100,21 @@ def scan_regions(mask: npt.NDArray[np.bool_], min_area: int = MIN_AREA) -> list[
     return regions
 
 
-def _assign(candidates: list[list[Region]], allow_skip: bool) -> list[int | None] | None:
+def _assign(candidates: list[list[Region]], allow_skip: bool,
+            weights: list[list[float]] | None = None) -> list[int | None] | None:
     """Choose one region per marker, strictly left to right in marker order.
 
-    Maximises (number of markers assigned, total area). Without
+    Maximises (number of markers assigned, total weighted area). Without
     ``allow_skip`` every marker must get a region; returns None when that
     is impossible.
 
     Args:
         candidates: per marker, the regions of its colour.
         allow_skip: whether a marker may stay unassigned (None).
+        weights: per marker, a weight for each region's area (default 1).
     """
     n = len(candidates)
-    Result = tuple[tuple[int, int], tuple[int | None, ...]]
+    Result = tuple[tuple[int, float], tuple[int | None, ...]]
 
     @lru_cache(maxsize=None)
     def best(i: int, last_x: float) -> Result | None:
@@ -127,11 +130,46 @@ def _assign(candidates: list[list[Region]], allow_skip: bool) -> list[int | None
             rest = best(i + 1, x) if x > last_x else None
             if rest is not None:
                 (count, area), choice = rest
-                options.append(((count + 1, area + reg.area), (j,) + choice))
+                gain = reg.area * (1.0 if weights is None else weights[i][j])
+                options.append(((count + 1, area + gain), (j,) + choice))
         return max(options, key=lambda o: o[0]) if options else None
 
     result = best(0, -np.inf)
     return None if result is None else list(result[1])
+
+
+#: Markers within this fraction of the arm span from a line count as on it ...
+LINE_TOLERANCE = 0.05
+#: ... and a region's area counts exp(-(d / (LINE_SCALE * span))^2) at a distance d from it.
+LINE_SCALE = 0.06
+
+
+def _off_line(p: FloatArray, point: FloatArray, direction: FloatArray) -> float:
+    d = p - point
+    return float(abs(d[0] * direction[1] - d[1] * direction[0]))
+
+
+def _arm_line(centres: FloatArray) -> tuple[FloatArray, FloatArray, float] | None:
+    """The line through most of a T-pose's six marker centres: (point, unit direction, scale)."""
+    span = float(np.ptp(centres[:, 0]))
+    if span <= 0:
+        return None
+    best: tuple[int, float, FloatArray, FloatArray] | None = None
+    for a in range(len(centres)):
+        for b in range(a + 1, len(centres)):
+            direction = centres[b] - centres[a]
+            norm = float(np.hypot(*direction))
+            if norm < 0.25 * span:
+                continue
+            direction = direction / norm
+            off = np.array([_off_line(c, centres[a], direction) for c in centres])
+            inliers = int(np.count_nonzero(off < LINE_TOLERANCE * span))
+            key = (inliers, -float(off[off < LINE_TOLERANCE * span].sum()))
+            if best is None or key > best[:2]:
+                best = (key[0], key[1], centres[a], direction)
+    if best is None or best[0] < 4:
+        return None
+    return best[2], best[3], LINE_SCALE * span
 
 
 def detect_tpose(
@@ -168,6 +206,16 @@ def detect_tpose(
     candidates = [by_group[int(model.group[m])] for m in range(len(MARKERS))]
     choice = _assign(candidates, allow_skip=True)
     assert choice is not None  # skipping makes every input feasible
+    if all(j is not None for j in choice):
+        # In a T-pose the markers lie along the arms' line: a marker-coloured
+        # object off that line (a cushion behind the performer) gives way to
+        # the smaller band on it.
+        line = _arm_line(np.array([candidates[m][j].centre for m, j in enumerate(choice)]))
+        if line is not None:
+            point, direction, tau = line
+            weights = [[float(np.exp(-(_off_line(r.centre, point, direction) / tau) ** 2)) for r in regs]
+                       for regs in candidates]
+            choice = _assign(candidates, allow_skip=True, weights=weights) or choice
     missing = [m for m, j in enumerate(choice) if j is None]
     if require and missing:
         names = ", ".join(MARKERS[m] for m in missing)

@@ -20,11 +20,13 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    image every third frame; each search is made once a frame per camera
    and colour. A blob that another filter of the same colour
    sits on, or that is nearer to another such filter's position than to
-   this filter's last position, or that was background clutter of that
-   colour in the T-pose images (same place and size), is skipped; on a
+   this filter's last position, is skipped; on a
    free blob the filter is reseeded and measured again. Two live filters
    of one colour on one spot: the one whose last position was farther
    from it is lost.
+
+Marker-coloured things in the room (found in the T-pose frames) are greyed
+out of each frame where they still look as they did (:mod:`armcap.clutter`).
 
 Each frame starts by measuring every camera's exposure and white balance
 on the still background (:mod:`armcap.lighting`); when they have drifted, that
@@ -47,6 +49,7 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from .clutter import StaticClutter
 from .colour import LUMA_WEIGHT, VALUE_WEIGHT, ColourModel, SlotDistance
 from .detect import TrackingError, detect_tpose, find_blobs
 from .lighting import TOLERANCE as LIGHT_TOLERANCE
@@ -80,8 +83,6 @@ OCCUPIED_MARGIN = 6.0
 HINT_SPREAD = 12.0
 #: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
 RECOVER_DISTANCE = 40.0
-#: A blob is T-pose background clutter when within this distance of it, px.
-CLUTTER_TOLERANCE = 4.0
 
 
 def _box(centre: FloatArray, half: int) -> tuple[int, int, int, int]:
@@ -219,7 +220,7 @@ class Tracker:
         self.confidence[:] = 1.0
         m = k * self.n_particles
         self._pix = np.empty((1, m, 3), np.uint8)
-        self._clutter = self._find_clutter(imgs, found)
+        self.clutter = StaticClutter(self.model, imgs, found.reshape(self.n_cameras, N_MARKERS, 2))
         self.light = LightingGain(imgs)
         self._light_models(self.light.gain.copy())
 
@@ -237,33 +238,6 @@ class Tracker:
         gains = self.light.measure(imgs)
         if np.any(np.abs(gains - self._lit_by) > LIGHT_TOLERANCE):
             self._light_models(gains.copy())
-
-    def _find_clutter(self, imgs: list[Image], found: FloatArray) -> dict[tuple[int, int], tuple[FloatArray, FloatArray]]:
-        """Blobs of a marker colour in the T-pose images that are no marker.
-
-        The cameras stand still, so these are background (a pink picture, a
-        green book): recovery does not reseed onto a blob of the same place
-        and size. Returns ``(camera, colour group) -> (centres (k, 2), areas (k,))``.
-        """
-        clutter = {}
-        for c, img in enumerate(imgs):
-            for g in np.unique(self.model.group):
-                members = np.flatnonzero(self.model.group == g)
-                centres, areas = find_blobs(img, self.model, int(members[0]), threshold=self.recover_distance)
-                mine = found[c * N_MARKERS + members]  # (m, 2)
-                gap = np.hypot(*(centres[:, None, :] - mine[None, :, :]).transpose(2, 0, 1)).min(axis=1)
-                other = gap > np.sqrt(areas / np.pi) + CLUTTER_TOLERANCE
-                clutter[(c, int(g))] = (centres[other], areas[other])
-        return clutter
-
-    def _is_clutter(self, k: int, centre: FloatArray, area: float) -> bool:
-        """Whether a blob matches a background blob of the T-pose (same place and size)."""
-        spots, areas = self._clutter.get((k // N_MARKERS, int(self.model.group[k % N_MARKERS])), (np.zeros((0, 2)), np.zeros(0)))
-        if not len(areas):
-            return False
-        near = np.hypot(*(spots - centre).T) < CLUTTER_TOLERANCE
-        ratio = area / areas
-        return bool(np.any(near & (ratio > 0.6) & (ratio < 1.6)))
 
     @property
     def particles(self) -> FloatArray:
@@ -323,9 +297,9 @@ class Tracker:
         imgs = self._check(images)
         self.frame += 1
         self._blob_cache.clear()
-        self._images = imgs
         if self.follow_light and self.frame % LIGHT_EVERY == 0:
             self._follow_light(imgs)
+        imgs = self._images = self.clutter.remove(imgs, self._lit_by)
         bank.predict()
         d2 = self._sq_distance(imgs, None)
         good = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
@@ -412,7 +386,7 @@ class Tracker:
         if np.all(np.isfinite(near)):
             order = np.argsort(np.hypot(*(centres - near).T), kind="stable")
         for i in order:
-            if not self._claimed(k, centres[i], radii[i]) and not self._is_clutter(k, centres[i], areas[i]):
+            if not self._claimed(k, centres[i], radii[i]):
                 return centres[i], float(radii[i])
         return None
 
@@ -508,15 +482,12 @@ class Tracker:
         """Centres of the blobs of a marker's colour in this frame's image of a camera.
 
         The whole-image search of recovery (shared with it, made once a
-        frame), without the T-pose background clutter.
+        frame), in the image without the room's clutter (:mod:`armcap.clutter`).
 
         Returns:
             (k, 2) float pixel centres, largest blob first.
         """
-        centres, areas = self._blobs(camera, self._images[camera], marker, None, WIDE_STEP)
-        k = camera * N_MARKERS + marker
-        keep = [i for i in range(len(areas)) if not self._is_clutter(k, centres[i], areas[i])]
-        return centres[keep]
+        return self._blobs(camera, self._images[camera], marker, None, WIDE_STEP)[0]
 
     def hint(self, expected: FloatArray) -> None:
         """Where the other cameras expect each marker (e.g. its 3D position projected).

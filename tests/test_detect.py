@@ -124,3 +124,15 @@ def test_find_blobs_centres_and_areas(step: int) -> None:
     np.testing.assert_allclose(c_roi, [(400.5, 300.5)], atol=0.3 * step)
     assert find_blobs(img, model, 0)[0].shape == (0, 2)
     assert find_blobs(img, model, 2, roi=(700, 0, 800, 10))[0].shape == (0, 2)
+
+
+def test_a_larger_marker_coloured_object_off_the_arms_line_gives_way_to_the_band() -> None:
+    """A pink cushion below the left elbow, three times its band's area (sim scenario ``distractor``)."""
+    rng = np.random.default_rng(3)
+    img = draw_tpose(rng)
+    r, g, b = COLOURS["left_elbow"]
+    cv2.ellipse(img, (440, 300), (40, 22), 0, 0, 360, (b, g, r), -1)
+    found = detect_tpose(img, ColourModel(COLOURS))
+    le = MARKERS.index("left_elbow")
+    np.testing.assert_allclose(found[le], np.array(CENTRES[le]) + 0.5, atol=0.6)
+    np.testing.assert_allclose(found, np.array(CENTRES, float) + 0.5, atol=0.6)

@@ -1,0 +1,104 @@
+"""Marker-coloured things in the room, kept from capturing a filter.
+
+A red mug on the desk, a pink cushion, a green book: blobs of a marker's
+colour that are no marker. Left in the image, a filter passing near one
+drifts onto it (it is bigger and evenly lit) and stays. The cameras stand
+still, so such things are found once, in the T-pose frames: every pixel of a
+marker colour outside the six markers' own blobs. Later, a pixel of that
+clutter that still looks as it did then (within :data:`STATIC_TOLERANCE`, in
+this frame's light) is background, and is greyed out before tracking. A
+marker passing in front of the clutter changes those pixels, so it is
+still seen there; the clutter itself never is.
+
+Only the clutter's bounding boxes are touched, so a room without clutter
+costs nothing.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from .colour import ColourModel
+from .types import FloatArray, Image
+
+#: A clutter pixel within this (8-bit, every channel) of its T-pose value is background.
+STATIC_TOLERANCE = 24
+#: Eq. 2 distance of the pixels counted as marker-coloured.
+DISTANCE = 60.0
+#: Clutter masks are grown by this many pixels (edges blur and compress differently).
+GROW = 2
+#: Clutter blobs smaller than this (pixels) are noise.
+MIN_AREA = 12
+#: What clutter pixels are replaced with: a grey no marker matches.
+GREY = (128, 128, 128)
+
+
+class StaticClutter:
+    """The clutter of each camera, found in the T-pose frames.
+
+    Args:
+        model: the colour model.
+        images: one ``(h, w, 3) uint8`` BGR T-pose image per camera.
+        found : (c, 6, 2) float, the markers found in them (nan = not found).
+
+    Attributes:
+        boxes: per camera, the ``(x0, y0, x1, y1)`` of each clutter blob.
+    """
+
+    def __init__(self, model: ColourModel, images: Sequence[Image], found: npt.ArrayLike) -> None:
+        markers = np.asarray(found, dtype=np.float64)
+        self.boxes: list[list[tuple[int, int, int, int]]] = []
+        self._masks: list[list[npt.NDArray[np.bool_]]] = []
+        self._reference: list[list[Image]] = []
+        kernel = np.ones((2 * GROW + 1, 2 * GROW + 1), np.uint8)
+        for img, spots in zip(images, markers):
+            coloured = np.zeros(img.shape[:2], np.uint8)
+            for g in np.unique(model.group):
+                coloured |= model.mask(img, int(np.flatnonzero(model.group == g)[0]), DISTANCE)
+            n, labels, stats, _ = cv2.connectedComponentsWithStats(coloured, connectivity=8)
+            own = {int(labels[int(y), int(x)]) for x, y in spots[np.isfinite(spots).all(axis=1)]
+                   if 0 <= int(y) < img.shape[0] and 0 <= int(x) < img.shape[1]}
+            boxes, masks, refs = [], [], []
+            for label in range(1, n):
+                if label in own or stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
+                    continue
+                x, y, w, h = stats[label, :4]
+                x0, y0 = max(0, x - GROW), max(0, y - GROW)
+                x1, y1 = min(img.shape[1], x + w + GROW), min(img.shape[0], y + h + GROW)
+                blob = cv2.dilate((labels[y0:y1, x0:x1] == label).astype(np.uint8), kernel).astype(bool)
+                boxes.append((x0, y0, x1, y1))
+                masks.append(blob)
+                refs.append(img[y0:y1, x0:x1].copy())
+            self.boxes.append(boxes)
+            self._masks.append(masks)
+            self._reference.append(refs)
+
+    def remove(self, images: Sequence[Image], gains: FloatArray | None = None) -> list[Image]:
+        """Grey out the clutter that still looks as it did in the T-pose.
+
+        Args:
+            images: one ``(h, w, 3) uint8`` BGR image per camera.
+            gains : (c, 3) float, each camera's light against the T-pose
+                (:class:`armcap.lighting.LightingGain`), or None (1).
+
+        Returns:
+            the images, copied where clutter was greyed out.
+        """
+        out = []
+        for c, img in enumerate(images):
+            if not self.boxes[c]:
+                out.append(img)
+                continue
+            img = img.copy()
+            g = None if gains is None or np.allclose(gains[c], 1.0) else tuple(float(v) for v in gains[c])
+            for (x0, y0, x1, y1), mask, ref in zip(self.boxes[c], self._masks[c], self._reference[c]):
+                sub = img[y0:y1, x0:x1]
+                now_ref = ref if g is None else np.clip(ref * np.array(g), 0, 255).astype(np.uint8)
+                still = cv2.absdiff(sub, now_ref).max(axis=2) <= STATIC_TOLERANCE
+                sub[still & mask] = GREY
+            out.append(img)
+        return out
