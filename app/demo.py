@@ -32,7 +32,8 @@ def run_headless(args: argparse.Namespace, sender: VmcStream) -> int:
     colours = {name: parse_colour(c, name) for name, c in session.colours.items()}
     print("armcap demo: calibrating from the simulated performer's four poses ...", file=sys.stderr)
     calib = calibrate_session(SimulatorSource(session, start=int(session.pose_frames[0])), colours,
-                              session.pose_frames, particles=args.particles, sigma=args.sigma, seed=args.seed)
+                              session.pose_frames, particles=args.particles, sigma=args.sigma, seed=args.seed,
+                              refine=False)  # the pose DLT: refining would first render the whole session
     rms = ", ".join(f"{cam.rms_px:.2f} px" for cam in calib.cameras)
     print(f"armcap demo: calibrated (reprojection RMS {rms}); streaming VMC to "
           f"{where}", file=sys.stderr)
