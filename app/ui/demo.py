@@ -1,9 +1,11 @@
 """``armcap demo`` with a display: the simulated performer, calibrated from its four poses, in the preview.
 
-As the headless demo (:mod:`armcap.demo`) it calibrates exactly as
-``armcap calibrate`` does from videos (in a thread, while the window already
-shows the simulator tracked); then an :class:`armcap.engine.Engine` tracks
-the simulator at 30 fps and streams VMC while the preview draws.
+It calibrates as ``armcap calibrate`` does from videos, in a thread while
+the window already shows the simulator tracked: first from the four poses
+alone (``--poses-only``, quick), and streaming starts with that; then refined
+with a few seconds of the free motion after them, and streaming goes on with
+the refined calibration. An :class:`armcap.engine.Engine` tracks the
+simulator at 30 fps and streams VMC while the preview draws.
 """
 
 from __future__ import annotations
@@ -60,12 +62,14 @@ def run_gui(args: argparse.Namespace, stream: Any) -> int:
     found: dict[str, Any] = {}
 
     def calibrate() -> None:
-        try:
+        source = lambda: SimulatorSource(session, start=int(session.pose_frames[0]))  # noqa: E731
+        options = dict(particles=args.particles, sigma=args.sigma, seed=args.seed)
+        try:  # the four poses alone first (quick), then refined with free motion after them
+            found["poses"] = calibrate_session(source(), colours, session.pose_frames, refine=False, **options)
             start = int(session.motion_range[0])
-            found["calibration"] = calibrate_session(
-                SimulatorSource(session, start=int(session.pose_frames[0])), colours, session.pose_frames,
-                particles=args.particles, sigma=args.sigma, seed=args.seed,
-                motion=(start, min(start + MOTION_FRAMES, session.n_frames)))
+            found["refined"] = calibrate_session(source(), colours, session.pose_frames,
+                                                 motion=(start, min(start + MOTION_FRAMES, session.n_frames)),
+                                                 **options)
         except ArmcapError as exc:
             found["error"] = exc
 
@@ -78,19 +82,14 @@ def run_gui(args: argparse.Namespace, stream: Any) -> int:
     window = PreviewWindow(engines[0])
     window.setWindowTitle("armcap demo: the simulated performer (calibrating …)")
     window.show()
+    used: list[str] = []
 
-    def check() -> None:
-        if worker.is_alive():
-            return
-        poll.stop()
-        if "error" in found:
-            print(f"armcap demo: calibration failed: {found['error']}", file=sys.stderr)
-            window.setWindowTitle(f"armcap demo: calibration failed: {found['error']}")
-            return
-        calib = found["calibration"]
+    def stream_with(key: str) -> None:
+        calib = found[key]
         rms = ", ".join(f"{c.rms_px:.2f} px" for c in calib.cameras)
-        print(f"armcap demo: calibrated (reprojection RMS {rms}); streaming VMC to {where}", file=sys.stderr)
-        engines[0].stop()
+        what = "from the four poses" if key == "poses" else "refined with free motion"
+        print(f"armcap demo: calibrated {what} (reprojection RMS {rms}); streaming VMC to {where}", file=sys.stderr)
+        engines[-1].stop()
         engine = Engine(lambda: SimulatorSource(session), colours, calib, destinations=list(stream.destinations),
                         particles=args.particles, sigma=args.sigma, seed=args.seed,
                         pipeline_options=pose_settings(args), sender_factory=lambda _: _Shared(stream))
@@ -98,7 +97,20 @@ def run_gui(args: argparse.Namespace, stream: Any) -> int:
         engine.start()
         engines.append(engine)
         window.set_engine(engine)
-        window.setWindowTitle(f"armcap demo: the simulated performer, VMC to {where}")
+        window.setWindowTitle(f"armcap demo: the simulated performer, VMC to {where} (calibration {what})")
+        used.append(key)
+
+    def check() -> None:
+        for key in ("poses", "refined"):
+            if key in found and key not in used:
+                stream_with(key)
+        if "error" in found and "error" not in used:
+            used.append("error")
+            print(f"armcap demo: calibration failed: {found['error']}", file=sys.stderr)
+            if not any(k in used for k in ("poses", "refined")):
+                window.setWindowTitle(f"armcap demo: calibration failed: {found['error']}")
+        if not worker.is_alive():
+            poll.stop()
 
     poll = QTimer()
     poll.setInterval(200)
@@ -113,8 +125,7 @@ def run_gui(args: argparse.Namespace, stream: Any) -> int:
         poll.stop()
         for engine in engines:
             engine.stop()
-    if worker.is_alive():
-        print("armcap demo: closed before calibration finished", file=sys.stderr)
-        return 0
-    print(f"armcap demo: streamed {engines[-1].stats().sent if len(engines) > 1 else 0} frames", file=sys.stderr)
+    sent = sum(e.stats().sent for e in engines[1:])
+    print(f"armcap demo: streamed {sent} frames" + (" (closed before calibration finished)" if not used else ""),
+          file=sys.stderr)
     return 0

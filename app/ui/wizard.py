@@ -339,6 +339,7 @@ class PosePage(QWizardPage):
         self._ready_at = 0.0
 
     def initializePage(self) -> None:  # noqa: N802 (Qt)
+        self.wiz.start_engine()  # running on; started again when coming back from the result
         self.wiz.state.windows[self.pose] = None
         self._ready_at = time.perf_counter() + self.wiz.countdown
         self.completeChanged.emit()
