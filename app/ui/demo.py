@@ -87,7 +87,7 @@ def run_gui(args: argparse.Namespace, stream: Any) -> int:
     def stream_with(key: str) -> None:
         calib = found[key]
         rms = ", ".join(f"{c.rms_px:.2f} px" for c in calib.cameras)
-        what = "from the four poses" if key == "poses" else "refined with free motion"
+        what = "from the four poses" if key == "poses" else "from the poses, refined with free motion"
         print(f"armcap demo: calibrated {what} (reprojection RMS {rms}); streaming VMC to {where}", file=sys.stderr)
         engines[-1].stop()
         engine = Engine(lambda: SimulatorSource(session), colours, calib, destinations=list(stream.destinations),
