@@ -146,14 +146,16 @@ class Swaps:
 
 
 def identity_swaps(image: FloatArray, truth_image: FloatArray, visible: BoolArray, px: float = ON_MARKER_PX,
-                   limit: int = 5) -> Swaps:
+                   limit: int = 5, own_visible: bool = False) -> Swaps:
     """Frames where an estimate is nearer another marker's truth than its own.
 
     A frame of track (camera c, marker m) is swapped when the estimate
     exists, is more than ``px`` from m's truth, and is nearer the truth of
     some other marker that is visible in that frame and camera. Whether m
     itself is visible does not matter (a hidden marker's estimate parked on
-    its twin is a swap).
+    its twin is a swap) unless ``own_visible``: then only frames where m is
+    visible count (hidden frames are :func:`hidden_reported`'s business, and
+    break runs).
 
     Args:
         image : (n, c, 6, 2) float, tracked positions, nan where lost.
@@ -161,6 +163,7 @@ def identity_swaps(image: FloatArray, truth_image: FloatArray, visible: BoolArra
         visible : (n, c, 6) bool.
         px: the on-marker distance.
         limit: runs longer than this many frames are counted in ``long_runs``.
+        own_visible: count only frames where the estimate's own marker is visible.
 
     Raises:
         ValueError: on mismatched shapes.
@@ -172,6 +175,8 @@ def identity_swaps(image: FloatArray, truth_image: FloatArray, visible: BoolArra
     own = np.diagonal(d, axis1=2, axis2=3)  # (n, c, 6)
     other = np.where(visible[:, :, None, :] & ~np.eye(len(MARKERS), dtype=bool)[None, None], d, np.inf)
     swapped = np.isfinite(own) & (own > px) & (other.min(axis=-1) < own)
+    if own_visible:
+        swapped &= visible
     longest = np.zeros(swapped.shape[1:], int)
     long_runs = 0
     for c in range(swapped.shape[1]):
@@ -299,7 +304,8 @@ def scenario_metrics(image: FloatArray, truth_image: FloatArray, visible: BoolAr
 
     Returns:
         ``within_worst`` (fraction) and ``within_worst_track``, ``tracks_below_99`` (of the tracks ever visible),
-        ``swap_longest``, ``swaps_long`` (runs > limit), ``reacquire_max``,
+        ``swap_longest``, ``swaps_long`` (runs > limit), the same over frames where the
+        marker itself is visible (``swap_longest_seen``, ``swaps_long_seen``), ``reacquire_max``,
         ``reacquire_late`` (> limit), ``reacquire_events``, ``hidden_reported``,
         ``hidden_wrong``, and with positions ``direction_median``, ``direction_p95``,
         ``elbow_median``, ``missing``.
@@ -308,12 +314,14 @@ def scenario_metrics(image: FloatArray, truth_image: FloatArray, visible: BoolAr
     within = track.within(px)
     worst, where = track.worst_within(px)
     swaps = identity_swaps(image, truth_image, visible, px, limit)
+    seen = identity_swaps(image, truth_image, visible, px, limit, own_visible=True)
     back = reacquisition(image, truth_image, visible, px)
     hidden = hidden_reported(image, truth_image, visible, px)
     out: dict[str, float | int | str] = {
         "within_worst": worst, "within_worst_track": where,
         "tracks_below_99": int(np.count_nonzero((within < 0.99) & track.visible.any(axis=0))),
         "swap_longest": int(swaps.longest.max()), "swaps_long": swaps.long_runs,
+        "swap_longest_seen": int(seen.longest.max()), "swaps_long_seen": seen.long_runs,
         "reacquire_max": back.worst(), "reacquire_late": back.late(limit), "reacquire_events": len(back.frames),
         "hidden_reported": hidden["reported"], "hidden_wrong": hidden["wrong"],
     }

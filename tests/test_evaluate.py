@@ -81,6 +81,8 @@ def test_identity_swaps_runs_and_conditions() -> None:
     assert swaps.long_runs == 1  # only the 7-frame run is longer than 5
     assert identity_swaps(est, truth, visible, limit=6).long_runs == 1
     assert identity_swaps(est, truth, visible, limit=7).long_runs == 0
+    seen = identity_swaps(est, truth, visible, own_visible=True)  # marker 3 was hidden while on its neighbour
+    assert seen.longest[0].tolist() == [0, 0, 7, 0, 0, 0] and seen.long_runs == 1
 
 
 def test_reacquisition_counts_frames_after_return() -> None:
@@ -130,6 +132,7 @@ def test_scenario_metrics_summary() -> None:
     out = scenario_metrics(est, truth, visible, points, points)
     assert out["within_worst"] == pytest.approx(197 / 200) and out["within_worst_track"] == "right:left_elbow"
     assert out["tracks_below_99"] == 1 and out["swap_longest"] == 3 and out["swaps_long"] == 0
+    assert out["swap_longest_seen"] == 3 and out["swaps_long_seen"] == 0
     assert out["reacquire_events"] == 0 and out["reacquire_max"] == 0 and np.isnan(out["hidden_reported"])
     assert out["direction_median"] == 0.0 and out["direction_p95"] == 0.0
     with pytest.raises(ValueError, match="truth_points"):
