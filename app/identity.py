@@ -72,6 +72,9 @@ def epipolar_distance(f: FloatArray, left: npt.ArrayLike, right: npt.ArrayLike) 
 REJECT_PX = 12.0
 #: Body units of misfit that one body unit of distance from the last position weighs.
 DRIFT_WEIGHT = 0.2
+#: A relabelling may move no marker farther than this (body units) from
+#: where it was a few frames before (a hand at 4 m/s moves about 35 a frame).
+MAX_STEP = 60.0
 #: Per pixel of reprojection error, body units of labelling cost.
 REPROJ_WEIGHT = 1.0
 #: A relabelling is taken when it costs this much less (body units) ...
@@ -94,7 +97,9 @@ def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, in
     distance); its cost is the misfit of its segment lengths
     (:func:`armcap.chains.misfit`), plus :data:`REPROJ_WEIGHT` times its
     reprojection error, plus :data:`DRIFT_WEIGHT` times its distance from
-    its last position. A labelling's cost is the mean over the pair.
+    its last position. A labelling's cost is the mean over the pair; a
+    relabelling that moves a marker more than :data:`MAX_STEP` from its
+    last position costs infinity.
 
     Returns:
         (4,) float, nan where a labelling leaves nothing to measure.
@@ -133,6 +138,9 @@ def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, in
             drift = np.linalg.norm(xm - previous[m]) if np.isfinite(previous[m]).all() else np.nan
             if np.isnan(fit) and np.isnan(drift):
                 continue
+            if k and drift > MAX_STEP:  # no marker jumps that far in a frame: not this labelling
+                terms = [np.inf]
+                break
             terms.append(np.nan_to_num(fit) + REPROJ_WEIGHT * e + DRIFT_WEIGHT * np.nan_to_num(drift))
         if terms:
             costs[k] = float(np.mean(terms))
@@ -189,7 +197,7 @@ def find_swaps(
         if current is None:
             current, _, _ = triangulate(params, points)
         costs = _labelling_costs(params, points, (i, j), current, previous, lengths)
-        if not np.isfinite(costs[0]) or not np.isfinite(costs[1:]).any():
+        if not np.isfinite(costs[0]) or not np.isfinite(costs[1:]).any():  # nothing to compare
             continue
         best = int(np.nanargmin(costs))
         if best and costs[best] < costs[0] - SWAP_MARGIN and costs[best] < FIT_RATIO * costs[0]:

@@ -190,7 +190,8 @@ class Pipeline:
             state.position, state.error = x, err
             return
         if self._fundamental is not None:
-            swaps = find_swaps(self.params, self._fundamental, points, self._previous, self._pairs,
+            last = np.where((self._age <= 3)[:, None], self._previous, np.nan)  # where they just were
+            swaps = find_swaps(self.params, self._fundamental, points, last, self._pairs,
                                self.lengths.lengths, current=x)
             for camera, i, j in swaps:
                 self.tracker.swap(camera, i, j)
