@@ -62,8 +62,11 @@ LENGTH_WEIGHT = 5.0
 #: webcams' principal points are within a few pixels of the centre, and arm motion seen
 #: from two nearly parallel cameras cannot tell a shifted one from a turned camera.
 PRINCIPAL_SIGMA = 0.003
-#: Prior sigma of k1 and k2.
-RADIAL_SIGMA = 0.1
+#: Prior sigma of k1 and k2: webcams' barrel distortion is small; with 0.1 the
+#: systematic band offsets of the tracker pushed k1 to -0.25 in one session
+#: (true -0.07), 0.05 keeps it near (bench_calibration, slow seed 1: direction
+#: median through true image points 3.5 -> 2.9 deg, seed 0 unchanged).
+RADIAL_SIGMA = 0.05
 #: After the first solve, observations missing by more than this (px) are dropped and it is solved again.
 OUTLIER_PX = 12.0
 #: Frames used at most (evenly spaced over the motion).

@@ -13,7 +13,7 @@ from armcap.sim import Session
 SIZE = (640, 480)
 
 
-def _truth(frames: int = 40) -> tuple[list[Camera], np.ndarray, Session]:
+def _truth(frames: int = 80) -> tuple[list[Camera], np.ndarray, Session]:
     """The simulator's cameras (principal point at the centre) and its free motion, body units."""
     s = Session("slow", seed=3, proportion=0.08, pose_jitter=5)
     cams = [Camera(c.K[0, 0], SIZE[0] / 2, SIZE[1] / 2, c.dist[0], 0.0, c.R, c.t / s.unit) for c in s.cameras]
