@@ -42,6 +42,9 @@ from .types import FloatArray, Image
 TPOSE_RETRY = 0.2
 #: Seconds with every marker lost in every camera after which tracking restarts from a T-pose.
 LOST_RESTART = 2.0
+#: Frame pairs waiting between the reader and the engine: one, so that a pair waits at most one
+#: frame's processing (with two, a paced file or the simulator ahead of a slow engine waited two).
+QUEUE_DEPTH = 1
 #: Frames after tracking starts that the latency statistics leave out.
 WARM_FRAMES = 3
 #: Latencies kept for the median and 99th percentile.
@@ -215,7 +218,7 @@ class Engine:
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
-        self._queue: queue.Queue[_Item | None] = queue.Queue(maxsize=2)
+        self._queue: queue.Queue[_Item | None] = queue.Queue(maxsize=QUEUE_DEPTH)
         self._latest: Snapshot | None = None
         self._stats = EngineStats(destinations=[f"{h}:{p}" for h, p in self._destinations])
         self._latencies: deque[float] = deque(maxlen=LATENCY_WINDOW)
@@ -239,7 +242,7 @@ class Engine:
         if self.running:
             return
         self._stop.clear()
-        self._queue = queue.Queue(maxsize=2)
+        self._queue = queue.Queue(maxsize=QUEUE_DEPTH)
         with self._lock:
             self._stats.running, self._stats.status, self._stats.error = True, "opening the cameras", None
         self._threads = [threading.Thread(target=self._read_loop, name="armcap-reader", daemon=True),

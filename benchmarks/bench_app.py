@@ -17,8 +17,10 @@ Reported:
   machine inflates far less than wall-clock rates (the simulator also renders
   in two pool threads of its own, not counted).
 
-Run: ``nice python benchmarks/bench_app.py [--seconds 20] [--particles 1500]``.
-Writes benchmarks/out/app.json. Numbers from a loaded machine need a rerun on an idle one.
+Run: ``nice python benchmarks/bench_app.py [--seconds 20] [--particles 1500] [--prerendered N]``;
+``--prerendered 300`` renders the first 10 s beforehand and loops them, so the
+simulator's rendering does not compete with the app for the CPU.
+Writes benchmarks/out/app.json (app-prerendered.json). Numbers from a loaded machine need a rerun on an idle one.
 """
 
 from __future__ import annotations
@@ -57,10 +59,30 @@ def thread_cpu(native_id: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+class Replay:
+    """The simulator's first frames rendered beforehand, played in a loop (a FrameSource):
+    what the app costs without the simulator's rendering competing for the two cores."""
+
+    def __init__(self, frames: list, fps: float, size: tuple[int, int]) -> None:
+        self.frames, self.fps, self.size, self.n_frames = frames, fps, size, len(frames)
+        self.index = 0
+
+    def read(self):
+        if self.index >= len(self.frames):
+            return None
+        self.index += 1
+        return self.frames[self.index - 1]
+
+    def close(self) -> None:
+        pass
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--particles", type=int, default=1500)
+    ap.add_argument("--prerendered", type=int, default=0, metavar="N",
+                    help="render the first N frames beforehand and loop them (0: render live)")
     args = ap.parse_args()
     app = QApplication.instance() or QApplication([])
     session = simulator_session()
@@ -82,7 +104,12 @@ def main() -> None:
 
     listener = threading.Thread(target=receive, daemon=True)
     listener.start()
-    engine = Engine(lambda: SimulatorSource(session), session.colours, true_calibration(session),
+    if args.prerendered:
+        frames = [session.render(i) for i in range(args.prerendered)]
+        open_source = lambda: Replay(frames, session.fps, tuple(session.size))  # noqa: E731
+    else:
+        open_source = lambda: SimulatorSource(session)  # noqa: E731
+    engine = Engine(open_source, session.colours, true_calibration(session),
                     destinations=[("127.0.0.1", rx.getsockname()[1])], particles=args.particles, realtime=True)
     engine.set_sending(True)
     window = PreviewWindow(engine)
@@ -112,6 +139,7 @@ def main() -> None:
     received = [t for t in got if t0 <= t <= t0 + elapsed]
     result = {
         "seconds": round(elapsed, 2), "particles": args.particles, "source_fps": session.fps,
+        "source": f"{args.prerendered} pre-rendered frames looped" if args.prerendered else "simulator rendering live",
         "preview_fps": round(painted / elapsed, 1), "preview_snapshots_per_s": round(drawn / elapsed, 1),
         "engine_fps": round(frames / elapsed, 1),
         "receiver_bundles_per_s": round(len(received) / elapsed, 1),
@@ -125,7 +153,8 @@ def main() -> None:
         "cpu_count": os.cpu_count(), "load_average_1min": round(os.getloadavg()[0], 2),
     }
     OUT.mkdir(exist_ok=True)
-    (OUT / "app.json").write_text(json.dumps(result, indent=2) + "\n")
+    name = "app-prerendered.json" if args.prerendered else "app.json"
+    (OUT / name).write_text(json.dumps(result, indent=2) + "\n")
     for key, value in result.items():
         print(f"{key:26s} {value}")
 
