@@ -33,7 +33,7 @@ from .detect import TrackingError
 from .errors import ArmcapError
 from .live import LiveError
 from .markers import MARKERS, RGB
-from .pipeline import REST_POSE, FrameResult, Pipeline
+from .pipeline import FrameResult, Pipeline
 from .sources import FrameSource
 from .tracker import Tracker, TrackState
 from .types import FloatArray, Image
@@ -551,14 +551,6 @@ class Engine:
     def _publish(self, snap: Snapshot) -> None:
         with self._lock:
             self._latest = snap
-
-
-def rest_result(frame: int = 0) -> FrameResult:
-    """A frame with nothing tracked and the arms at rest (what the preview shows before tracking)."""
-    c = 2
-    return FrameResult(frame=frame, time=0.0, image=np.full((c, len(MARKERS), 2), np.nan),
-                       position=np.full((len(MARKERS), 3), np.nan), confidence=np.zeros(len(MARKERS)),
-                       bones={k: v.copy() for k, v in REST_POSE.items()})
 
 
 _SESSIONS: dict[tuple[str, int], Any] = {}
