@@ -31,10 +31,6 @@ from .dlt import CalibrationError, decompose
 
 #: Length of :meth:`Camera.vector`.
 N_PARAMS = 11
-#: Fixed-point passes of :func:`undistort_points`; each shrinks the remaining
-#: error by about ``2 |k1| r^2`` (< 0.2 for a webcam), so six leave well under
-#: a thousandth of a pixel.
-UNDISTORT_PASSES = 6
 #: A DLT principal point farther than this fraction of the image size from the
 #: centre is not believed (eight noisy points fix it poorly); the centre is used.
 PRINCIPAL_TRUST = 0.15
@@ -206,11 +202,17 @@ def project_vectors(vectors: FloatArray, points: FloatArray) -> FloatArray:
     return vectors[:, None, 6:7] * xy * factor + vectors[:, None, 7:9]
 
 
+def _k_dist(row: FloatArray) -> tuple[FloatArray, FloatArray]:
+    f, cx, cy, k1, k2 = row
+    return np.array([[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]]), np.array([k1, k2, 0.0, 0.0, 0.0])
+
+
 def undistort_points(image: FloatArray, intrinsics: FloatArray) -> FloatArray:
     """Remove radial distortion from pixels of several cameras at once.
 
-    Fixed-point iteration ``x <- x_d / (1 + k1 r(x)^2 + k2 r(x)^4)`` in
-    normalised coordinates, :data:`UNDISTORT_PASSES` times.
+    OpenCV's ``undistortPoints`` (its fixed-point iteration; ~1e-4 px) per
+    camera, into the same K: a few microseconds for a frame's markers, where
+    the same iteration in numpy costs a hundred.
 
     Args:
         image : (c, ..., 2) float, distorted pixels of camera c; nan stays nan.
@@ -219,19 +221,19 @@ def undistort_points(image: FloatArray, intrinsics: FloatArray) -> FloatArray:
     Returns:
         (c, ..., 2) float pinhole pixels.
     """
+    import cv2
+
     im = np.asarray(image, dtype=np.float64)
     if im.ndim < 2 or im.shape[-1] != 2 or len(intrinsics) != im.shape[0]:
         raise ValueError(f"image must have shape ({len(intrinsics)}, ..., 2), got {im.shape}")
-    shape = (im.shape[0],) + (1,) * (im.ndim - 1)
-    f = intrinsics[:, 0].reshape(shape)
-    c = intrinsics[:, 1:3].reshape(shape[:-1] + (2,))
-    k1, k2 = intrinsics[:, 3].reshape(shape), intrinsics[:, 4].reshape(shape)
-    xd = (im - c) / f
-    x = xd
-    for _ in range(UNDISTORT_PASSES):
-        r2 = np.sum(x * x, axis=-1, keepdims=True)
-        x = xd / (1.0 + r2 * (k1 + k2 * r2))
-    return x * f + c
+    out = np.empty_like(im)
+    for k, row in enumerate(np.asarray(intrinsics, dtype=np.float64)):
+        pts = np.ascontiguousarray(im[k].reshape(-1, 1, 2))
+        if pts.shape[0] == 0:
+            continue
+        kk, dist = _k_dist(row)
+        out[k] = cv2.undistortPoints(pts, kk, dist, P=kk).reshape(im[k].shape)
+    return out
 
 
 def distort_points(image: FloatArray, intrinsics: FloatArray) -> FloatArray:

@@ -38,6 +38,7 @@ into a :class:`CameraCalibration`.
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import json
 import math
 import os
@@ -137,9 +138,9 @@ class Calibration:
         """(c, 11) float: every camera's DLT for triangulation, of undistorted pixels (:meth:`undistort`)."""
         return np.stack([cam.dlt for cam in self.cameras])
 
-    @property
+    @functools.cached_property
     def intrinsics(self) -> FloatArray | None:
-        """(c, 5) float ``(f, cx, cy, k1, k2)`` per camera, or None when no camera has distortion."""
+        """(c, 5) float ``(f, cx, cy, k1, k2)`` per camera, or None when no camera has distortion (computed once)."""
         models = [cam.camera for cam in self.cameras]
         if all(m is None or (m.k1 == 0.0 and m.k2 == 0.0) for m in models):
             return None
