@@ -42,10 +42,14 @@ def kabsch(source: FloatArray, target: FloatArray) -> FloatArray:
 
 
 def _directions(points: FloatArray) -> FloatArray:
-    """(4 * 4, 3) float: the unit vector of each arm segment (upper arm, forearm per chain) in each pose."""
+    """(4 * 6, 3) float: the unit vectors of each arm's upper arm, forearm and shoulder-to-hand line in each pose.
+
+    The shoulder-to-hand line needs no elbow: an elbow hidden behind the
+    hand (arms forward) still leaves the arm's direction.
+    """
     out = []
     for shoulder, elbow, hand in CHAINS:
-        for a, b in ((shoulder, elbow), (elbow, hand)):
+        for a, b in ((shoulder, elbow), (elbow, hand), (shoulder, hand)):
             v = points[:, b] - points[:, a]
             with np.errstate(invalid="ignore", divide="ignore"):
                 out.append(v / np.linalg.norm(v, axis=1, keepdims=True))
@@ -89,6 +93,9 @@ def body_similarity(
     ok = np.isfinite(src).all(axis=1) & np.isfinite(dst).all(axis=1)
     if ok.sum() < 2:
         raise CalibrationError(f"only {int(ok.sum())} arm segments reconstructed in the poses: the body frame has no axes")
+    if np.linalg.svd(dst[ok], compute_uv=False)[1] < 0.3 * np.sqrt(ok.sum()):
+        raise CalibrationError("only the T-pose's arms were reconstructed in the poses: the body frame has no up "
+                               "direction; hold the forward, up and elbows-in poses in both cameras' view")
     q = kabsch(src[ok], dst[ok])
     # Keep the fit's up direction, but make +X exactly the shoulder line.
     x = across / np.linalg.norm(across)

@@ -19,7 +19,7 @@ import numpy.typing as npt
 from armcap.markers import MARKERS
 from armcap.types import FloatArray, check_shape
 
-from .bundle import MAX_FRAMES, SEGMENT_NAMES, bundle_adjust, select_frames
+from .bundle import MAX_FRAMES, NOMINAL_LENGTHS, SEGMENT_NAMES, SEGMENTS, bundle_adjust, select_frames
 from .camera import Camera, from_dlt, undistort_points
 from .dlt import CalibrationError
 from .file import Calibration, CameraCalibration, now_iso
@@ -30,13 +30,20 @@ from .triangulate import triangulate
 
 METHOD = "poses-motion-bundle"
 #: Pose points whose triangulation misses by more than this (px) are left out of the body frame.
-POSE_AGREE_PX = 10.0
+POSE_AGREE_PX = 15.0
 #: Pose points farther than this (body units) from their target after a first fit are left out.
 POSE_OUTLIER = 30.0
 
 
 def fix_swaps(params: FloatArray, image: FloatArray, pairs: Sequence[tuple[int, int]]) -> FloatArray:
-    """Same-coloured markers swapped in one camera, put back frame by frame.
+    """Same-coloured markers swapped in one or both cameras, put back frame by frame.
+
+    Swapped in one camera, a pair's two rays miss each other: when the
+    crossed correspondences triangulate with less than half the error (and
+    the error as tracked is over :data:`SWAP_PX`), one camera has it
+    swapped, and the labelling whose segments come nearer the nominal
+    lengths says which. Swapped in both, the rays meet but the body's
+    proportions do not (:data:`SWAP_UNITS`).
 
     Args:
         params : (2, 11) float, the starting cameras' DLTs.
@@ -46,19 +53,47 @@ def fix_swaps(params: FloatArray, image: FloatArray, pairs: Sequence[tuple[int, 
     Returns:
         (n, 2, 6, 2) float, a corrected copy.
     """
-    from armcap.identity import find_swaps, fundamental
-
     out = np.array(image, dtype=np.float64)
     if not pairs or out.shape[1] != 2:
         return out
-    f = fundamental(*params)
-    previous = np.full((len(MARKERS), 3), np.nan)
     for i in range(len(out)):
-        for cam, a, b in find_swaps(params, f, out[i], previous, pairs):
-            out[i, cam, [a, b]] = out[i, cam, [b, a]]
-        x, _, _ = triangulate(params, out[i])
-        previous = np.where(np.isfinite(x), x, previous)
+        x, err, _ = triangulate(params, out[i])
+        for a, b in pairs:
+            crossed_img = out[i].copy()
+            crossed_img[0, [a, b]] = crossed_img[0, [b, a]]
+            xc, errc, _ = triangulate(params, crossed_img[:, [a, b]])
+            as_is = np.nanmax(err[[a, b]]) if np.isfinite(err[[a, b]]).any() else np.nan
+            if np.isfinite(as_is) and as_is > SWAP_PX and np.isfinite(errc).all() and errc.max() < 0.5 * as_is:
+                # One camera swapped: camera 0's swap names (xc[0], xc[1]) (a, b); camera 1's the reverse.
+                lab0, lab1 = x.copy(), x.copy()
+                lab0[[a, b]] = xc
+                lab1[[a, b]] = xc[::-1]
+                cam = 0 if _length_cost(lab0, (a, b)) <= _length_cost(lab1, (a, b)) else 1
+                out[i, cam, [a, b]] = out[i, cam, [b, a]]
+                x = lab0 if cam == 0 else lab1
+            crossed = x.copy()
+            crossed[[a, b]] = x[[b, a]]
+            keep, cross = _length_cost(x, (a, b)), _length_cost(crossed, (a, b))
+            if np.isfinite(keep) and np.isfinite(cross) and keep > SWAP_UNITS and cross < 0.5 * keep:
+                out[i, :, [a, b]] = out[i, :, [b, a]]  # swapped in both cameras
+                x = crossed
     return out
+
+
+#: A pair whose rays miss each other by more than this (px, RMS) may be swapped in one camera.
+SWAP_PX = 15.0
+
+
+#: A same-colour pair whose segments miss the nominal lengths by more than this
+#: (body units, mean) and by twice what the crossed labelling misses is swapped.
+SWAP_UNITS = 15.0
+
+
+def _length_cost(points: FloatArray, markers: tuple[int, int]) -> float:
+    """Mean |length - nominal| (body units) of the segments touching ``markers``; nan if none is seen."""
+    errs = [abs(np.linalg.norm(points[a] - points[b]) - NOMINAL_LENGTHS[s]) for s, (a, b) in enumerate(SEGMENTS)
+            if (a in markers or b in markers) and np.isfinite(points[[a, b]]).all()]
+    return float(np.mean(errs)) if errs else float("nan")
 
 
 def elbow_angles(points: FloatArray) -> FloatArray:
@@ -136,6 +171,11 @@ def refine_calibration(
         start.append(model)
     frames = select_frames(motion, max_frames=max_frames)
     chosen = fix_swaps(initial.params, motion[frames], shared) if c == 2 else motion[frames]
+    # The held poses are frames of the wand too, and the ones reaching farthest (arms up, forward):
+    # the cameras must fit them, and the body frame is found from them below.
+    if c == 2:
+        poses = fix_swaps(initial.params, poses, shared)
+    chosen = np.concatenate([chosen, poses])
     free = None if intrinsics is None else [m is None for m in intrinsics]
     result = bundle_adjust(start, chosen, sizes, free_intrinsics=free, radial=radial)
     # The body frame from the poses, through the adjusted cameras.
