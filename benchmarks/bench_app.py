@@ -37,20 +37,12 @@ os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
 import numpy as np  # noqa: E402
 from PySide6.QtWidgets import QApplication  # noqa: E402
 
-from armcap.calibration.file import make_calibration  # noqa: E402
 from armcap.engine import Engine, simulator_session  # noqa: E402
 from armcap.sources import SimulatorSource  # noqa: E402
 from armcap.ui.preview import PreviewWindow  # noqa: E402
 
 from common import OUT  # noqa: E402
 
-
-def true_calibration(session):
-    params = []
-    for cam in session.cameras:
-        p = cam.projection_matrix(session.unit)
-        params.append((p / p[2, 3]).reshape(-1)[:11])
-    return make_calibration(np.stack(params), [session.size] * 2, [0.0, 0.0], [16, 16], method="simulator")
 
 
 def thread_cpu(native_id: int) -> float:
@@ -109,7 +101,7 @@ def main() -> None:
         open_source = lambda: Replay(frames, session.fps, tuple(session.size))  # noqa: E731
     else:
         open_source = lambda: SimulatorSource(session)  # noqa: E731
-    engine = Engine(open_source, session.colours, true_calibration(session),
+    engine = Engine(open_source, session.colours, session.true_calibration(),
                     destinations=[("127.0.0.1", rx.getsockname()[1])], particles=args.particles, realtime=True)
     engine.set_sending(True)
     window = PreviewWindow(engine)

@@ -156,10 +156,7 @@ class Calibration:
         Returns:
             (c, ..., 2) float; the input itself when no camera has distortion.
         """
-        pts = np.asarray(points, dtype=np.float64)
-        if pts.ndim < 2 or pts.shape[0] != len(self.cameras) or pts.shape[-1] != 2:
-            raise ValueError(f"points must have shape ({len(self.cameras)}, ..., 2), got {pts.shape}")
-        intr = self.intrinsics
+        pts, intr = self._per_camera(points), self.intrinsics
         return pts if intr is None else undistort_points(pts, intr)
 
     def distort(self, points: npt.ArrayLike) -> FloatArray:
@@ -171,11 +168,14 @@ class Calibration:
         Returns:
             (c, ..., 2) float; the input itself when no camera has distortion.
         """
+        pts, intr = self._per_camera(points), self.intrinsics
+        return pts if intr is None else distort_points(pts, intr)
+
+    def _per_camera(self, points: npt.ArrayLike) -> FloatArray:
         pts = np.asarray(points, dtype=np.float64)
         if pts.ndim < 2 or pts.shape[0] != len(self.cameras) or pts.shape[-1] != 2:
             raise ValueError(f"points must have shape ({len(self.cameras)}, ..., 2), got {pts.shape}")
-        intr = self.intrinsics
-        return pts if intr is None else distort_points(pts, intr)
+        return pts
 
     @property
     def sizes(self) -> list[tuple[int, int]]:

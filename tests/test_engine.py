@@ -11,20 +11,12 @@ import cv2
 import numpy as np
 import pytest
 
-from armcap.calibration.file import make_calibration
 from armcap.engine import Engine, EngineError, simulator_session, source_opener
 from armcap.live import CameraConfig
 from armcap.markers import MARKERS, REFERENCE_COLOURS
 from armcap.sources import SimulatorSource, VideoPair
 from armcap.ui.preview import stats_line
 
-
-def true_calibration(session):
-    params = []
-    for cam in session.cameras:
-        p = cam.projection_matrix(session.unit)
-        params.append((p / p[2, 3]).reshape(-1)[:11])
-    return make_calibration(np.stack(params), [session.size] * 2, [0.0, 0.0], [16, 16], method="simulator")
 
 
 def wait_for(condition, timeout: float = 20.0) -> None:
@@ -58,7 +50,7 @@ def test_streams_vmc_from_the_simulator_to_a_udp_receiver(session) -> None:
     rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rx.bind(("127.0.0.1", 0))
     rx.settimeout(0.1)
-    engine = Engine(lambda: SimulatorSource(session), session.colours, true_calibration(session),
+    engine = Engine(lambda: SimulatorSource(session), session.colours, session.true_calibration(),
                     destinations=[("127.0.0.1", rx.getsockname()[1])], particles=300, realtime=False)
     engine.set_sending(True)
     with engine:
@@ -91,7 +83,7 @@ def test_tracks_without_a_calibration_and_keeps_history(session) -> None:
 
 def test_a_video_that_goes_away_is_reported_and_reopened(videos, session) -> None:
     left, right = videos
-    engine = Engine(lambda: VideoPair([str(left), str(right)]), session.colours, true_calibration(session),
+    engine = Engine(lambda: VideoPair([str(left), str(right)]), session.colours, session.true_calibration(),
                     particles=300, realtime=True, reopen_delay=0.05)
     with engine:
         wait_for(lambda: engine.stats().frames >= 5)
@@ -126,7 +118,7 @@ def test_a_live_camera_that_goes_away_is_reported_and_comes_back(videos, session
 
     left, right = videos
     cams = [CameraConfig(str(left)), CameraConfig(str(right))]  # video files paced as cameras
-    engine = Engine(lambda: LivePair(cams, timeout=0.4, retry=0.2), session.colours, true_calibration(session),
+    engine = Engine(lambda: LivePair(cams, timeout=0.4, retry=0.2), session.colours, session.true_calibration(),
                     particles=300)
     with engine:
         wait_for(lambda: engine.stats().frames >= 5 and engine.stats().source_status is not None)

@@ -7,27 +7,17 @@ import socket
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 pytest.importorskip("pytestqt")
 
 from armcap import profiles  # noqa: E402
-from armcap.calibration.file import make_calibration  # noqa: E402
 from armcap.engine import simulator_session  # noqa: E402
 from armcap.live import CameraConfig  # noqa: E402
 from armcap.markers import REFERENCE_COLOURS, parse_colour  # noqa: E402
 
 SHOTS = os.environ.get("ARMCAP_SCREENSHOTS")
 
-
-def true_calibration(session):
-    """The simulator's own cameras as a calibration (the wizard's test makes one from the poses)."""
-    params = []
-    for cam in session.cameras:
-        p = cam.projection_matrix(session.unit)
-        params.append((p / p[2, 3]).reshape(-1)[:11])
-    return make_calibration(np.stack(params), [session.size] * 2, [0.0, 0.0], [16, 16], method="simulator")
 
 
 @pytest.fixture
@@ -48,7 +38,7 @@ def sim_profile(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, receiver: socke
                                vmc=profiles.VmcSettings([f"127.0.0.1:{port}"], "default"),
                                particles=profiles.ParticleSettings(400, 30.0))
     profiles.save_profile(profile)
-    profile.save_calibration(true_calibration(simulator_session()))
+    profile.save_calibration(simulator_session().true_calibration())
     profiles.save_profile(profiles.Profile("Other"))
     profiles.set_active("Simulator")
     return profile

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Callable, Mapping
+from typing import TYPE_CHECKING, Callable, Mapping
 
 import numpy as np
 
@@ -26,6 +26,9 @@ from .body import Performer, arm_primitives, primitives, skeleton, torso_primiti
 from .camera import SimCamera, place_cameras
 from .render import Desk, Layer, Renderer
 from .script import SimError, build_script
+
+if TYPE_CHECKING:
+    from ..calibration.file import Calibration
 
 FPS = 30.0
 #: Exposure as a fraction of the frame time (motion blur length), noise pool margin.
@@ -255,6 +258,19 @@ class Session:
         for i in np.flatnonzero(~self._visible_done):
             self.frame_visibility(int(i))
         return self._visible
+
+    def true_calibration(self) -> "Calibration":
+        """The simulator's own cameras as a calibration (pinhole, lens distortion left out).
+
+        For tests and benchmarks that need calibrated cameras without
+        running a calibration.
+        """
+        from ..calibration.file import make_calibration
+        params = []
+        for cam in self.cameras:
+            p = cam.projection_matrix(self.unit)
+            params.append((p / p[2, 3]).reshape(-1)[:11])
+        return make_calibration(np.stack(params), [self.size] * 2, [0.0, 0.0], [16, 16], method="simulator")
 
     def info(self) -> dict:
         """What session.json holds: frame rate, sizes, pose frames, the true cameras and the performer."""
