@@ -476,11 +476,15 @@ def calibrate_session(
         return calib
     start, end = motion if motion else (int(pose_frames[-1]) + window + 1, None)
     points, confs = list(track), list(conf)
+    # The motion is tracked with the views checked against the pose calibration
+    # (Pipeline.track), so mistracked markers rarely reach the refinement.
+    checked = Pipeline(colours, calib, particles=particles, sigma=sigma, seed=seed)
+    checked.tracker = tracker  # tracking goes on from the poses
     while end is None or first + len(points) < end:
         frames = source.read()
         if frames is None:
             break
-        state = tracker.update(frames)
+        state = checked.track(frames)
         points.append(state.points.copy())
         confs.append(state.confidence.copy())
         report(len(points), total)
