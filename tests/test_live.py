@@ -265,6 +265,7 @@ def test_ctrl_c_ends_a_live_stream_and_keeps_the_run(tmp_path):
     left = write_video(tmp_path / "l.avi", 300)
     right = write_video(tmp_path / "r.avi", 300)
     got = 0
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN where the tests run in the background
     with LivePair([CameraConfig(left), CameraConfig(right)], timeout=10.0) as live:
         timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
         with stop_on_interrupt(live):
@@ -273,4 +274,4 @@ def test_ctrl_c_ends_a_live_stream_and_keeps_the_run(tmp_path):
                 got += 1
         timer.join()
     assert got >= 3
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
+    assert signal.getsignal(signal.SIGINT) is before  # put back
