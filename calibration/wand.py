@@ -184,8 +184,13 @@ def refine_calibration(
     scale, rot, origin = body_similarity(pts, tgt, shoulder_width=result.lengths[0])
     far = np.linalg.norm(apply(pts, scale, rot, origin) - tgt, axis=-1) > POSE_OUTLIER
     if far.any() and (~far & np.isfinite(pts[..., 0])).sum() >= 6:
-        pts[far] = np.nan
-        scale, rot, origin = body_similarity(pts, tgt, shoulder_width=result.lengths[0])
+        kept = pts.copy()
+        kept[far] = np.nan
+        try:
+            scale, rot, origin = body_similarity(kept, tgt, shoulder_width=result.lengths[0])
+            pts = kept
+        except CalibrationError:  # the points left do not fix the frame: keep the fit with them all
+            pass
     cameras = to_body(result.cameras, scale, rot, origin)
     rms = result.rms()
     seen = np.isfinite(result.residuals)
