@@ -35,6 +35,9 @@ GROW = 2
 MIN_AREA = 12
 #: What clutter pixels are replaced with: a grey no marker matches.
 GREY = (128, 128, 128)
+GREY_PIXEL = np.array(GREY, np.uint8)
+_ZERO = (0, 0, 0)
+_TOLERANCE = (STATIC_TOLERANCE,) * 3
 
 
 class StaticClutter:
@@ -52,7 +55,8 @@ class StaticClutter:
     def __init__(self, model: ColourModel, images: Sequence[Image], found: npt.ArrayLike) -> None:
         markers = np.asarray(found, dtype=np.float64)
         self.boxes: list[list[tuple[int, int, int, int]]] = []
-        self._masks: list[list[npt.NDArray[np.bool_]]] = []
+        self._masks: list[list[npt.NDArray[np.uint8]]] = []  # 255 on the clutter
+        self._buffers: dict[int, Image] = {}
         self._reference: list[list[Image]] = []
         kernel = np.ones((2 * GROW + 1, 2 * GROW + 1), np.uint8)
         for img, spots in zip(images, markers):
@@ -69,7 +73,7 @@ class StaticClutter:
                 x, y, w, h = stats[label, :4]
                 x0, y0 = max(0, x - GROW), max(0, y - GROW)
                 x1, y1 = min(img.shape[1], x + w + GROW), min(img.shape[0], y + h + GROW)
-                blob = cv2.dilate((labels[y0:y1, x0:x1] == label).astype(np.uint8), kernel).astype(bool)
+                blob = cv2.dilate((labels[y0:y1, x0:x1] == label).astype(np.uint8), kernel) * np.uint8(255)
                 boxes.append((x0, y0, x1, y1))
                 masks.append(blob)
                 refs.append(img[y0:y1, x0:x1].copy())
@@ -86,19 +90,23 @@ class StaticClutter:
                 (:class:`armcap.lighting.LightingGain`), or None (1).
 
         Returns:
-            the images, copied where clutter was greyed out.
+            the images; a camera's with clutter is a copy, kept and reused
+            from call to call (valid until the next call).
         """
         out = []
         for c, img in enumerate(images):
             if not self.boxes[c]:
                 out.append(img)
                 continue
-            img = img.copy()
-            g = None if gains is None or np.allclose(gains[c], 1.0) else tuple(float(v) for v in gains[c])
+            buf = self._buffers.get(c)
+            if buf is None or buf.shape != img.shape:
+                buf = self._buffers[c] = np.empty_like(img)
+            np.copyto(buf, img)  # into a kept buffer: the caller's frame stays as it was
+            g = None if gains is None or np.all(gains[c] == 1.0) else np.asarray(gains[c], dtype=np.float64)
             for (x0, y0, x1, y1), mask, ref in zip(self.boxes[c], self._masks[c], self._reference[c]):
-                sub = img[y0:y1, x0:x1]
-                now_ref = ref if g is None else np.clip(ref * np.array(g), 0, 255).astype(np.uint8)
-                still = cv2.absdiff(sub, now_ref).max(axis=2) <= STATIC_TOLERANCE
-                sub[still & mask] = GREY
-            out.append(img)
+                sub = buf[y0:y1, x0:x1]
+                now_ref = ref if g is None else cv2.multiply(ref, tuple(g) + (0.0,))
+                still = cv2.inRange(cv2.absdiff(sub, now_ref), _ZERO, _TOLERANCE)  # every channel within
+                np.copyto(sub, GREY_PIXEL, where=(cv2.bitwise_and(still, mask) > 0)[..., None])
+            out.append(buf)
         return out

@@ -21,6 +21,7 @@ Pure numpy; the pipeline applies the results to the tracker.
 
 from __future__ import annotations
 
+import warnings
 from typing import Sequence
 
 import numpy as np
@@ -104,46 +105,49 @@ def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, in
     Returns:
         (4,) float, nan where a labelling leaves nothing to measure.
     """
-    i, j = pair
-    labelled = np.repeat(points[None], 4, axis=0)  # (4, 2, 6, 2)
-    for k, swap in enumerate(LABELLINGS):
-        for c in range(2):
-            if swap[c]:
-                labelled[k, c, [i, j]] = labelled[k, c, [j, i]]
-    image = labelled[:, :, [i, j]].transpose(1, 0, 2, 3).reshape(2, 8, 2)
+    idx = np.array(pair)
+    swapped = np.array(LABELLINGS)[:, :, None]  # (4, 2 cams, 1)
+    source = np.where(swapped, idx[::-1], idx)  # (4, 2 cams, 2 markers): whose point each takes
+    image = points[np.arange(2)[None, :, None], source].transpose(1, 0, 2, 3).reshape(2, 8, 2)
     x, err, views = triangulate(params, image)
-    x, err, views = x.reshape(4, 2, 3), err.reshape(4, 2), views.reshape(4, 2)
-    centres, dirs = rays(params, image)
-    dirs = dirs.reshape(2, 4, 2, 3)
-    base = current.copy()
-    base[[i, j]] = np.nan
-    costs = np.full(4, np.nan)
-    for k in range(4):
-        pos = base.copy()
-        pos[[i, j]] = x[k]
-        terms = []
-        for n, m in enumerate((i, j)):
-            xm, e = x[k, n], err[k, n]
-            if views[k, n] == 1:  # one view: on its ray, at its first known neighbour's distance
+    x, err, views = x.reshape(4, 2, 3), np.nan_to_num(err.reshape(4, 2)), views.reshape(4, 2)
+    pos = np.repeat(current[None], 4, axis=0)  # (4, 6, 3): the markers under each labelling
+    pos[:, idx] = x
+    one = np.argwhere(views == 1)
+    if len(one):  # one view: on its ray, at its first known neighbour's distance
+        centres, dirs = rays(params, image)
+        dirs = dirs.reshape(2, 4, 2, 3)
+        for k, n in one:
+            m = int(idx[n])
+            anchors = [(s, b if a == m else a) for s, (a, b) in enumerate(SEGMENTS)
+                       if m in (a, b) and np.isfinite(pos[k, b if a == m else a]).all()]
+            if anchors:
                 c = 0 if np.isfinite(image[0, 2 * k + n, 0]) else 1
-                anchors = [(s, b if a == m else a) for s, (a, b) in enumerate(SEGMENTS)
-                           if m in (a, b) and np.isfinite(pos[b if a == m else a]).all()]
-                if not anchors:
-                    continue
                 s, anchor = anchors[0]
-                xm, e = on_sphere(centres[c], dirs[c, k, n], pos[anchor], float(lengths[s]), previous[m]), 0.0
-            if not np.isfinite(xm).all():
-                continue
-            fit = misfit(m, xm[None], pos, lengths)[0]
-            drift = np.linalg.norm(xm - previous[m]) if np.isfinite(previous[m]).all() else np.nan
-            if np.isnan(fit) and np.isnan(drift):
-                continue
-            if k and drift > MAX_STEP:  # no marker jumps that far in a frame: not this labelling
-                terms = [np.inf]
-                break
-            terms.append(np.nan_to_num(fit) + REPROJ_WEIGHT * e + DRIFT_WEIGHT * np.nan_to_num(drift))
-        if terms:
-            costs[k] = float(np.mean(terms))
+                x[k, n] = on_sphere(centres[c], dirs[c, k, n], pos[k, anchor], float(lengths[s]), previous[m])
+                err[k, n] = 0.0
+    fit = np.full((4, 2), np.nan)
+    drift = np.full((4, 2), np.nan)
+    for n, m in enumerate(idx):
+        total, count = np.zeros(4), np.zeros(4)
+        for s, (a, b) in enumerate(SEGMENTS):
+            if m in (a, b):
+                other = pos[:, b if a == m else a]  # (4, 3)
+                d = np.abs(np.linalg.norm(x[:, n] - other, axis=1) - lengths[s])
+                known = np.isfinite(d)
+                total += np.where(known, d, 0.0)
+                count += known
+        with np.errstate(invalid="ignore"):
+            fit[:, n] = np.where(count > 0, total / count, np.nan)
+        drift[:, n] = np.linalg.norm(x[:, n] - previous[m], axis=1)
+    valid = np.isfinite(x).all(axis=2) & ~(np.isnan(fit) & np.isnan(drift))
+    terms = np.where(valid, np.nan_to_num(fit) + REPROJ_WEIGHT * err + DRIFT_WEIGHT * np.nan_to_num(drift), np.nan)
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # a labelling with nothing to measure: nan
+        costs = np.nanmean(terms, axis=1)
+        jump = (valid & (drift > MAX_STEP)).any(axis=1)  # no marker jumps that far in a frame
+    jump[0] = False
+    costs[jump] = np.inf
     return costs
 
 
