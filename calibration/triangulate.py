@@ -26,8 +26,11 @@ import numpy.typing as npt
 
 from armcap.types import FloatArray
 
-#: Re-weighting passes after the first solve (0 = eqs. 11-13 as printed).
-REFINE_PASSES = 2
+#: Re-weighting passes after the first solve (0 = eqs. 11-13 as printed). One
+#: pass takes out the cameras' depth difference; a second left the median and
+#: 95th percentile error of 2000 noisy points through a refined simulator
+#: calibration unchanged to 0.001 body units, so it is not made.
+REFINE_PASSES = 1
 
 #: Reprojection error (px) at which :func:`confidence_from_error` gives
 #: exp(-1/2) ~ 0.61: a few pixels is ordinary tracking noise; a marker
