@@ -14,14 +14,13 @@ from armcap.markers import MARKERS, parse_colour  # noqa: E402
 from armcap.sources import SimulatorSource  # noqa: E402
 from armcap.ui.preview import PreviewWindow  # noqa: E402
 
-from test_engine import true_calibration  # noqa: E402
 
 SHOTS = os.environ.get("ARMCAP_SCREENSHOTS")
 
 
 def test_preview_draws_markers_particles_and_the_avatar(qtbot) -> None:
     session = simulator_session()
-    engine = Engine(lambda: SimulatorSource(session), session.colours, true_calibration(session),
+    engine = Engine(lambda: SimulatorSource(session), session.colours, session.true_calibration(),
                     destinations=[("127.0.0.1", 9)], particles=300, realtime=True)
     engine.set_sending(True)
     window = PreviewWindow(engine)

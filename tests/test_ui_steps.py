@@ -10,7 +10,6 @@ from armcap.engine import simulator_session
 from armcap.markers import MARKERS, REFERENCE_COLOURS, parse_colour
 from armcap.ui.steps import check_calibration, classify_pose, held_still, learn_colours, pose_track, sample_colour
 
-from test_engine import true_calibration
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +62,7 @@ def test_colours_from_a_click_and_from_the_tpose(session) -> None:
 
 
 def test_check_calibration_on_exact_and_on_poor_pose_points(session) -> None:
-    calib = true_calibration(session)
+    calib = session.true_calibration()
     track = np.concatenate([session.truth.image[f - 5:f + 6] for f in session.pose_frames])
     conf = np.ones(track.shape[:3])
     tr, cf, frames = pose_track([(track[11 * k:11 * k + 11], conf[11 * k:11 * k + 11]) for k in range(4)])
