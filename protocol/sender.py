@@ -305,7 +305,8 @@ class VmcStream:
                     next_tick = now + period
             else:
                 assert self.keepalive is not None
-                next_tick = self._last_send + self.keepalive
+                # Nothing sent yet: nothing to keep alive (and no busy loop until the first pose).
+                next_tick = (now if self._pose is None else self._last_send) + self.keepalive
             if self._stop.wait(max(next_tick - now, 0.0)):
                 return
             with self._lock:

@@ -240,6 +240,16 @@ def test_keepalive_while_the_pose_holds_still(receiver: socket.socket) -> None:
     assert stream.resent == len(got) - 1
 
 
+def test_keepalive_waits_quietly_before_the_first_pose(receiver: socket.socket) -> None:
+    """Before anything was sent there is nothing to keep alive: no datagram, no busy loop."""
+    with VmcStream(VmcSender([receiver.getsockname()]), keepalive=0.1):
+        cpu = time.process_time()
+        time.sleep(0.5)
+        cpu = time.process_time() - cpu
+    assert drain(receiver) == []
+    assert cpu < 0.2, cpu  # a spinning thread takes the whole 0.5 s (and the GIL)
+
+
 def test_stream_refuses_bad_input(receiver: socket.socket) -> None:
     for kwargs in ({"rate": 0.0}, {"rate": 5000.0}, {"keepalive": -1.0}):
         with pytest.raises(VmcError):
