@@ -7,7 +7,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import IO, Any, Iterator
+from typing import IO, Any, Iterator, Mapping
 
 
 @contextlib.contextmanager
@@ -73,3 +73,28 @@ def read_json(path: str | os.PathLike[str], what: str, error: type[Exception]) -
         raise error(f"{source} cannot be read: {exc}") from None
     except json.JSONDecodeError as exc:
         raise error(f"{source} is not valid JSON: {exc}") from None
+
+
+def check_version(data: Any, fmt: str, newest: int, source: str, kind: str, error: type[Exception]) -> int:
+    """The version of a versioned JSON object ``{"format": fmt, "version": n, ...}``.
+
+    Args:
+        data: the parsed JSON.
+        fmt: the ``format`` it must have.
+        newest: the newest version this armcap reads (and writes).
+        source: how messages name the file.
+        kind: what the file is, for messages (``"profile"``).
+        error: the exception class to raise.
+
+    Raises:
+        error: not an object of that format, a malformed version, or a newer one.
+    """
+    if not isinstance(data, Mapping) or data.get("format") != fmt:
+        raise error(f"{source} is not an armcap {kind}")
+    version = data.get("version")
+    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
+        raise error(f"{source}: bad version {version!r}")
+    if version > newest:
+        raise error(f"{source} is version {version}, made by a newer armcap (this one reads {newest})")
+    return version
+

@@ -35,6 +35,7 @@ from typing import TYPE_CHECKING, Any, Mapping
 
 from .cameras import CameraConfig
 from .errors import ArmcapError
+from .files import check_version
 from .markers import RGB
 
 if TYPE_CHECKING:
@@ -263,13 +264,7 @@ def profile_from_dict(data: object, source: str = "profile") -> Profile:
     Raises:
         ProfileError: a wrong format or a newer version, or a malformed field.
     """
-    if not isinstance(data, Mapping) or data.get("format") != FORMAT:
-        raise ProfileError(f"{source} is not an armcap profile")
-    version = data.get("version")
-    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
-        raise ProfileError(f"{source}: bad version {version!r}")
-    if version > VERSION:
-        raise ProfileError(f"{source} is version {version}, made by a newer armcap (this one reads {VERSION})")
+    check_version(data, FORMAT, VERSION, source, "profile", ProfileError)
     name = data.get("name")
     try:
         check_name(name)

@@ -18,7 +18,7 @@ import shutil
 from pathlib import Path
 from typing import Any, Mapping
 
-from .files import atomic_write, read_json
+from .files import atomic_write, check_version, read_json
 from .markers import ColoursError, load_colours, save_colours
 from .profile_file import (
     _NAME, DEFAULT_NAME, VERSION, ParticleSettings, Profile, ProfileError, SmoothingSettings, VmcSettings,
@@ -39,13 +39,7 @@ def _read_index() -> dict[str, Any]:
     if not path.exists():
         return {"format": INDEX_FORMAT, "version": VERSION, "active": None}
     data = read_json(path, "profiles index", ProfileError)
-    if not isinstance(data, dict) or data.get("format") != INDEX_FORMAT:
-        raise ProfileError(f"profiles index {str(path)!r} is not an armcap profiles index")
-    version = data.get("version")
-    if isinstance(version, bool) or not isinstance(version, int) or version < 1:
-        raise ProfileError(f"profiles index {str(path)!r}: bad version {version!r}")
-    if version > VERSION:
-        raise ProfileError(f"profiles index {str(path)!r} is version {version}, made by a newer armcap")
+    check_version(data, INDEX_FORMAT, VERSION, f"profiles index {str(path)!r}", "profiles index", ProfileError)
     active = data.get("active")
     if active is not None and not isinstance(active, str):
         raise ProfileError(f"profiles index {str(path)!r}: 'active' must be a profile name")

@@ -33,3 +33,16 @@ def test_atomic_path_keeps_suffix_and_cleans_up(tmp_path):
     with atomic_path(path, suffix=".mp4") as tmp:
         tmp.write_bytes(b"data")
     assert path.read_bytes() == b"data"
+
+
+def test_check_version_reads_the_versions_it_knows() -> None:
+    from armcap.errors import ArmcapError
+    from armcap.files import check_version
+
+    assert check_version({"format": "armcap-x", "version": 2}, "armcap-x", 2, "x.json", "x", ArmcapError) == 2
+    for data, why in (({"format": "other", "version": 1}, "is not an armcap x"),
+                      ({"format": "armcap-x", "version": True}, "bad version"),
+                      ({"format": "armcap-x", "version": 3}, "made by a newer armcap"),
+                      ([1, 2], "is not an armcap x")):
+        with pytest.raises(ArmcapError, match=why):
+            check_version(data, "armcap-x", 2, "x.json", "x", ArmcapError)
