@@ -1,10 +1,11 @@
 """The live engine: source -> tracking -> triangulation -> arm rotations -> VMC, off the GUI thread.
 
-Two threads: a reader pulls frame pairs from the source (paced at the
-source's frame rate for files and the simulator, as they come for cameras)
-and an engine thread tracks, solves and sends each pair. The UI never waits
-on either: it polls :meth:`Engine.latest` (the newest images, result and
-particles) and :meth:`Engine.stats` from a timer. Qt-free.
+Two threads: a reader (:class:`armcap.engine_reader.SourceReader`) pulls
+frame pairs from the source (paced at the source's frame rate for files and
+the simulator, as they come for cameras) and an engine thread tracks, solves
+and sends each pair. The UI never waits on either: it polls
+:meth:`Engine.latest` (the newest images, result and particles) and
+:meth:`Engine.stats` from a timer (:mod:`armcap.engine_status`). Qt-free.
 
 A source that fails (a camera unplugged, a file gone) is closed, reported in
 :attr:`EngineStats.error` and opened again every ``reopen_delay`` seconds
@@ -23,20 +24,20 @@ import queue
 import threading
 import time
 from collections import deque
-from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping, Sequence
 
 import numpy as np
 
 from .calibration.file import Calibration
 from .detect import TrackingError
+from .engine_reader import QueuedPair, SourceReader
+from .engine_status import EngineStats, Snapshot
 from .errors import ArmcapError
-from .live import LiveError
 from .markers import MARKERS, RGB
 from .pipeline import FrameResult, Pipeline
 from .sources import FrameSource
 from .tracker import Tracker, TrackState
-from .types import FloatArray, Image
+from .types import FloatArray
 
 #: Seconds between two T-pose searches while waiting for one.
 TPOSE_RETRY = 0.2
@@ -55,85 +56,6 @@ class EngineError(ArmcapError):
     """An engine that cannot run as asked (e.g. started twice, bad arguments)."""
 
 
-@dataclass
-class Snapshot:
-    """The newest processed frame pair, for drawing.
-
-    Attributes:
-        seq: increases by one per processed pair (the UI redraws when it changes).
-        generation: which opening of the source the frame came from.
-        frame: index of the frame within its generation.
-        arrival: ``time.perf_counter()`` when the pair arrived from the source.
-        images: one ``(h, w, 3) uint8`` BGR image per camera.
-        state: the tracker's output, None while waiting for a T-pose.
-        result: the solved frame (positions, bones, particles), None while waiting.
-        particles : (c, 6, n, 2) float or None.
-    """
-
-    seq: int
-    generation: int
-    frame: int
-    arrival: float
-    images: list[Image]
-    state: TrackState | None = None
-    result: FrameResult | None = None
-    particles: FloatArray | None = None
-
-
-@dataclass
-class EngineStats:
-    """What the engine is doing, for the tray tooltip and the preview.
-
-    Attributes:
-        running: the threads are up.
-        sending: VMC bundles are being sent.
-        status: one short line ("tracking", "waiting for a T-pose", ...).
-        error: the last source or tracking problem, None when all is well.
-        fps: frame pairs processed per second over the last second.
-        tracked: markers with a 3D position (calibrated) or seen by every camera (not).
-        latency_ms: median ms from a pair's arrival to its bundle sent (or processed).
-        latency_p99_ms: 99th percentile of the same.
-        frames: pairs processed; sent: bundles sent; dropped: pairs skipped to keep up.
-        reopens: times the source was opened again after it failed (not counting loops).
-        source_status: the source's own status line, when it has one (live cameras).
-        destinations: where VMC goes, ``"host:port"``.
-    """
-
-    running: bool = False
-    sending: bool = False
-    status: str = "stopped"
-    error: str | None = None
-    fps: float = 0.0
-    tracked: int = 0
-    latency_ms: float = float("nan")
-    latency_p99_ms: float = float("nan")
-    frames: int = 0
-    sent: int = 0
-    dropped: int = 0
-    reopens: int = 0
-    source_status: str | None = None
-    destinations: list[str] = field(default_factory=list)
-
-
-@dataclass
-class _Item:
-    generation: int
-    frame: int
-    arrival: float
-    images: list[Image]
-
-
-def _source_status(source: FrameSource | None) -> str | None:
-    status = getattr(source, "status", None)
-    if status is None:
-        return None
-    try:
-        value = status() if callable(status) else status
-    except Exception:  # a status line must never stop the engine
-        return None
-    return None if value is None else str(value)
-
-
 def _takes_tracking(sender: object) -> bool:
     """Whether ``sender.send`` takes ``tracking=`` (:class:`armcap.protocol.sender.VmcStream` does)."""
     return _class_takes_tracking(type(sender))
@@ -145,19 +67,6 @@ def _class_takes_tracking(cls: type) -> bool:
         return "tracking" in inspect.signature(cls.send).parameters  # type: ignore[attr-defined]
     except (AttributeError, TypeError, ValueError):
         return False
-
-
-def _read(source: FrameSource) -> tuple[list[Image] | None, float]:
-    """The next pair and when it arrived (``perf_counter``): its capture time when the source stamps it."""
-    read_pair = getattr(source, "read_pair", None)
-    if read_pair is None:
-        images = source.read()
-        return images, time.perf_counter()
-    pair = read_pair()
-    if pair is None:
-        return None, time.perf_counter()
-    age = time.monotonic() - max(pair.times)  # live.FramePair stamps grabs with time.monotonic()
-    return list(pair.images), time.perf_counter() - max(age, 0.0)
 
 
 class Engine:
@@ -218,7 +127,7 @@ class Engine:
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._threads: list[threading.Thread] = []
-        self._queue: queue.Queue[_Item | None] = queue.Queue(maxsize=QUEUE_DEPTH)
+        self._queue: queue.Queue[QueuedPair | None] = queue.Queue(maxsize=QUEUE_DEPTH)
         self._latest: Snapshot | None = None
         self._stats = EngineStats(destinations=[f"{h}:{p}" for h, p in self._destinations])
         self._latencies: deque[float] = deque(maxlen=LATENCY_WINDOW)
@@ -245,7 +154,10 @@ class Engine:
         self._queue = queue.Queue(maxsize=QUEUE_DEPTH)
         with self._lock:
             self._stats.running, self._stats.status, self._stats.error = True, "opening the cameras", None
-        self._threads = [threading.Thread(target=self._read_loop, name="armcap-reader", daemon=True),
+        reader = SourceReader(self.open_source, self._queue, self._stop, self._stats, self._lock,
+                              realtime=self.realtime, loop=self.loop, reopen_delay=self.reopen_delay,
+                              opened=self._opened)
+        self._threads = [threading.Thread(target=reader.run, name="armcap-reader", daemon=True),
                          threading.Thread(target=self._work_loop, name="armcap-engine", daemon=True)]
         for t in self._threads:
             t.start()
@@ -289,9 +201,7 @@ class Engine:
     def stats(self) -> EngineStats:
         """A copy of the current statistics."""
         with self._lock:
-            s = self._stats
-            out = EngineStats(**{k: getattr(s, k) for k in s.__dataclass_fields__})
-            out.destinations = list(s.destinations)
+            out = self._stats.copy()
         out.sending = self._sending and out.running
         return out
 
@@ -320,99 +230,16 @@ class Engine:
     def __exit__(self, *exc: object) -> None:
         self.stop()
 
-    # -- reader thread -------------------------------------------------------------
+    # -- engine thread ---------------------------------------------------------------
+
+    def _opened(self, size: tuple[int, int], fps: float) -> None:
+        """The reader opened the source (called in the reader thread)."""
+        self.size, self.fps = size, fps
 
     def _set(self, **values: object) -> None:
         with self._lock:
             for k, v in values.items():
                 setattr(self._stats, k, v)
-
-    def _put(self, item: _Item, live: bool) -> None:
-        while not self._stop.is_set():
-            try:
-                self._queue.put(item, timeout=0.1)
-                return
-            except queue.Full:
-                if live:  # a camera does not wait: drop the oldest pair
-                    try:
-                        self._queue.get_nowait()
-                        with self._lock:
-                            self._stats.dropped += 1
-                    except queue.Empty:
-                        pass
-
-    def _read_loop(self) -> None:
-        source: FrameSource | None = None
-        generation, failed = -1, False
-        frame, t0, period = 0, 0.0, 0.0
-        try:
-            while not self._stop.is_set():
-                if source is None:
-                    try:
-                        source = self.open_source()
-                    except (ArmcapError, OSError) as exc:
-                        self._set(error=str(exc), status="cannot open the cameras, retrying")
-                        failed = True
-                        self._stop.wait(self.reopen_delay)
-                        continue
-                    generation += 1
-                    if failed:
-                        with self._lock:
-                            self._stats.reopens += 1
-                            self._stats.error, self._stats.status = None, "opened again"
-                    failed = False
-                    self.size, self.fps = tuple(source.size), float(source.fps)  # type: ignore[assignment]
-                    paced = source.n_frames is not None if self.realtime is None else self.realtime
-                    period = 1.0 / source.fps if paced and source.fps > 0 else 0.0
-                    frame, t0 = 0, time.perf_counter()
-                try:
-                    images, arrival = _read(source)
-                except LiveError as exc:  # the live source reopens its own cameras: read on
-                    self._set(error=str(exc), status="a camera is lost, reopening it",
-                              source_status=_source_status(source))
-                    continue
-                except (ArmcapError, OSError) as exc:
-                    self._set(error=f"{exc}; reopening", status="source lost, reopening")
-                    source.close()
-                    source, failed = None, True
-                    self._stop.wait(self.reopen_delay)
-                    continue
-                if images is None:
-                    source.close()
-                    source = None
-                    if not self.loop:
-                        self._set(status="the video ended")
-                        break
-                    continue
-                if period:
-                    delay = t0 + frame * period - time.perf_counter()
-                    if delay > 0:
-                        self._stop.wait(delay)
-                    elif delay < -0.25:  # fell behind: do not rush to catch up
-                        t0 = time.perf_counter() - frame * period
-                live = getattr(source, "n_frames", None) is None
-                status = _source_status(source)
-                if status is not None:
-                    self._set(source_status=status)
-                if self._stats.error is not None and self._stats.status.startswith("a camera is lost"):
-                    self._set(error=None, status="tracking")
-                self._put(_Item(generation, frame, arrival, list(images)), live)
-                frame += 1
-        finally:
-            if source is not None:
-                source.close()
-            if not self._stop.is_set():
-                self._put_end()
-
-    def _put_end(self) -> None:
-        while not self._stop.is_set():
-            try:
-                self._queue.put(None, timeout=0.1)
-                return
-            except queue.Full:
-                continue
-
-    # -- engine thread ---------------------------------------------------------------
 
     def _new_tracking(self) -> Pipeline | Tracker:
         if self.calibration is not None:
@@ -521,7 +348,7 @@ class Engine:
                 if self._stats.status not in ("the video ended", "stopped by an error"):
                     self._stats.status = "stopped"
 
-    def _process(self, worker: Pipeline | Tracker, item: _Item) -> tuple[TrackState, FrameResult | None]:
+    def _process(self, worker: Pipeline | Tracker, item: QueuedPair) -> tuple[TrackState, FrameResult | None]:
         if isinstance(worker, Pipeline):
             state = worker.track(item.images)
             t = item.frame / (self.fps or 30.0)
@@ -592,3 +419,7 @@ def source_opener(cameras: Sequence[Any], *, scenario: str = "slow", seed: int =
     if all(getattr(c, "is_file", False) for c in cams):
         return lambda: VideoPair([c.source for c in cams])
     return lambda: LivePair(cams)
+
+
+__all__ = ["LATENCY_WINDOW", "LOST_RESTART", "QUEUE_DEPTH", "TPOSE_RETRY", "WARM_FRAMES", "Engine", "EngineError",
+           "EngineStats", "Snapshot", "simulator_session", "source_opener"]
