@@ -6,6 +6,10 @@ humanoid whose other bones are at rest (rest = identity, the left arm along
 Unity -X, the right arm along Unity +X), they put each arm segment along the
 direction the markers give, seen in the torso frame.
 
+The torso frame, the segment directions and the forward kinematics that
+check a solution are :mod:`armcap.kinematics`; the quaternion arithmetic is
+:mod:`armcap.quaternions`.
+
 Per arm, with every vector in the torso frame and in Unity coordinates,
 ``a`` the T-pose rest direction, ``b = X_e - X_s`` (eq. 14) and
 ``c = X_h - X_e`` (eq. 17), two solutions (``method``):
@@ -67,13 +71,15 @@ import math
 import numpy as np
 import numpy.typing as npt
 
-from armcap.markers import LEFT_ELBOW, LEFT_HAND, LEFT_SHOULDER, RIGHT_ELBOW, RIGHT_HAND, RIGHT_SHOULDER
 from armcap.errors import ArmcapError
-from armcap.protocol.unity import rotate, vector_to_unity
+from armcap.kinematics import (ARM_BONES, MIN_SEGMENT, REST_DIRECTIONS, SEGMENTS, SHOULDER_WIDTHS, UP, as_markers,
+                               bone_directions, elbow_angle, segment_directions, torso_frame)
+from armcap.markers import LEFT_SHOULDER, RIGHT_SHOULDER
+from armcap.protocol.unity import rotate
+from armcap.quaternions import (IDENTITY, cross, hinge_rotation, positive_w, quaternion_conjugate, quaternion_multiply,
+                                rotation_between)
 from armcap.types import FloatArray, Quaternion
 
-#: The bones solved, in the order of the batch arrays.
-ARM_BONES: tuple[str, ...] = ("LeftUpperArm", "LeftLowerArm", "RightUpperArm", "RightLowerArm")
 #: The shoulder bones (option), after ARM_BONES in the batch arrays.
 SHOULDER_BONES: tuple[str, ...] = ("LeftShoulder", "RightShoulder")
 #: The arm solutions (see the module docstring).
@@ -84,17 +90,6 @@ class SolveError(ArmcapError):
     """An arm solver asked for something it does not do (an unknown method)."""
 
 
-#: (from, to) marker of each bone's segment, ARM_BONES order.
-SEGMENTS: tuple[tuple[int, int], ...] = (
-    (LEFT_SHOULDER, LEFT_ELBOW),
-    (LEFT_ELBOW, LEFT_HAND),
-    (RIGHT_SHOULDER, RIGHT_ELBOW),
-    (RIGHT_ELBOW, RIGHT_HAND),
-)
-
-#: (4, 3) float: each bone's T-pose direction in Unity coordinates.
-REST_DIRECTIONS: FloatArray = np.array([[-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
-REST_DIRECTIONS.setflags(write=False)
 #: (2, 3) float: each elbow's hinge axis at rest (left, right arm), Unity coordinates, in the upper
 #: arm's frame. A positive turn about it takes a palm-down T-pose forearm forward (+Z): left +Y, right -Y.
 HINGE_AXES: FloatArray = np.array([[0.0, 1.0, 0.0], [0.0, -1.0, 0.0]])
@@ -102,9 +97,6 @@ HINGE_AXES.setflags(write=False)
 #: (2, 3) float: the axis each shoulder bone raises about (left -Z, right +Z: outer end up).
 SHOULDER_AXES: FloatArray = np.array([[0.0, 0.0, -1.0], [0.0, 0.0, 1.0]])
 SHOULDER_AXES.setflags(write=False)
-#: Body units the shoulder markers may be apart for a torso frame (calibrated: 100). Further
-#: off, one of them is on the wrong blob, and every arm rotation would be wrong with it.
-SHOULDER_WIDTHS = (60.0, 140.0)
 #: Body units from the midline to a shoulder marker: the lever a shoulder's rise turns.
 SHOULDER_REACH = 50.0
 #: Degrees the shoulder bones may turn (down, up).
@@ -114,172 +106,6 @@ STRAIGHT = float(np.sin(np.radians(25.0)))
 #: How fast a near-straight hinge turns to the measured one: the fraction (|b x c| / STRAIGHT) ** _POWER
 #: of the angle a frame (1.5: marker noise on a straight arm hardly twists it, a slow bend is followed).
 _POWER = 1.5
-
-_UP = np.array([0.0, 1.0, 0.0])
-_IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
-#: Segments shorter than this (body units; the shoulder width is 100) count as missing.
-MIN_SEGMENT = 1e-6
-#: |q| of the unnormalised half-vector quaternion below which two unit
-#: vectors count as exactly opposite (2 (1 + cos) < 1e-16: within ~1e-8 rad).
-_OPPOSITE = 1e-8
-
-
-def _points(points: npt.ArrayLike) -> FloatArray:
-    arr = np.asarray(points, dtype=np.float64)
-    if arr.ndim < 2 or arr.shape[-2:] != (6, 3):
-        raise ValueError(f"points must have shape (..., 6, 3), got {arr.shape}")
-    return arr
-
-
-def _unit(v: FloatArray, min_norm: float = MIN_SEGMENT) -> FloatArray:
-    """Normalise the last axis; nan where the norm is below ``min_norm`` or nan."""
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(n >= min_norm, v / n, np.nan)
-
-
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """Cross product over the last axis (np.cross costs more than the arithmetic here)."""
-    a, b = np.broadcast_arrays(a, b)
-    return np.stack(
-        [
-            a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1],
-            a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2],
-            a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0],
-        ],
-        axis=-1,
-    )
-
-
-def quaternion_multiply(q1: npt.ArrayLike, q2: npt.ArrayLike) -> FloatArray:
-    """Hamilton product ``q1 q2`` of ``(..., 4)`` ``(x, y, z, w)`` quaternions (rotate by q2, then q1)."""
-    a = np.asarray(q1, dtype=np.float64)
-    b = np.asarray(q2, dtype=np.float64)
-    av, aw = a[..., :3], a[..., 3:]
-    bv, bw = b[..., :3], b[..., 3:]
-    vec = aw * bv + bw * av + _cross(av, bv)
-    w = aw * bw - np.sum(av * bv, axis=-1, keepdims=True)
-    return np.concatenate([vec, w], axis=-1)
-
-
-def quaternion_conjugate(q: npt.ArrayLike) -> FloatArray:
-    """The inverse of unit quaternions ``(..., 4)``."""
-    return np.asarray(q, dtype=np.float64) * np.array([-1.0, -1.0, -1.0, 1.0])
-
-
-def rotation_between(a: npt.ArrayLike, b: npt.ArrayLike, opposite_axis: npt.ArrayLike = _UP) -> FloatArray:
-    """Smallest rotation taking direction a onto direction b (eqs. 15-16 / 18-19).
-
-    Args:
-        a: (..., 3) float, nonzero.
-        b: (..., 3) float, nonzero.
-        opposite_axis: (..., 3) float perpendicular to a, the axis used
-            when b is exactly opposite to a.
-
-    Returns:
-        (..., 4) unit quaternion ``(x, y, z, w)`` with ``w >= 0``; nan where a
-        or b is nan or zero.
-    """
-    ua, ub = _unit(np.asarray(a, dtype=np.float64)), _unit(np.asarray(b, dtype=np.float64))
-    q = np.concatenate([_cross(ua, ub), 1.0 + np.sum(ua * ub, axis=-1, keepdims=True)], axis=-1)
-    norm = np.linalg.norm(q, axis=-1, keepdims=True)
-    axis = _unit(np.broadcast_to(np.asarray(opposite_axis, dtype=np.float64), q[..., :3].shape), 0.0)
-    flipped = np.concatenate([axis, np.zeros(axis.shape[:-1] + (1,))], axis=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(norm < _OPPOSITE, flipped, q / norm)
-
-
-def torso_frame(points: npt.ArrayLike) -> FloatArray:
-    """The torso axes in the body frame (interface page, motion file ``bones``).
-
-    +X from the right to the left shoulder marker, +Y the body frame's up made
-    perpendicular to X, +Z = X x Y.
-
-    Args:
-        points: (..., 6, 3) float, body-frame markers in MARKERS order.
-
-    Returns:
-        (..., 3, 3) rotation whose columns are the torso's X, Y, Z; nan when a
-        shoulder is nan, the shoulder line is vertical, or the shoulders are
-        not :data:`SHOULDER_WIDTHS` apart (a marker on the wrong blob: the
-        calibrated width is 100).
-    """
-    p = _points(points)
-    line = p[..., LEFT_SHOULDER, :] - p[..., RIGHT_SHOULDER, :]
-    width = np.linalg.norm(line, axis=-1, keepdims=True)
-    with np.errstate(invalid="ignore"):
-        line = np.where((width >= SHOULDER_WIDTHS[0]) & (width <= SHOULDER_WIDTHS[1]), line, np.nan)
-    x = _unit(line)
-    y = _unit(_UP - np.sum(x * _UP, axis=-1, keepdims=True) * x)
-    frame = np.stack([x, y, _cross(x, y)], axis=-1)
-    return np.where(np.isfinite(frame).all(axis=(-2, -1), keepdims=True), frame, np.nan)
-
-
-def segment_directions(points: npt.ArrayLike) -> FloatArray:
-    """Unit direction of each arm segment in the torso frame, Unity coordinates.
-
-    Args:
-        points: (..., 6, 3) float, body-frame markers in MARKERS order.
-
-    Returns:
-        (..., 4, 3) float in ARM_BONES order (segments of :data:`SEGMENTS`);
-        nan where a marker or shoulder is missing or a segment has no length.
-    """
-    p = _points(points)
-    frame = torso_frame(p)  # (..., 3, 3)
-    seg = np.stack([p[..., j, :] - p[..., i, :] for i, j in SEGMENTS], axis=-2)  # eqs. 14, 17
-    in_torso = np.einsum("...ji,...bj->...bi", frame, seg)  # R^T d per bone
-    return vector_to_unity(_unit(in_torso))
-
-
-def bone_directions(quats: npt.ArrayLike) -> FloatArray:
-    """Where solved rotations put each segment (forward kinematics on the T-pose rig).
-
-    Args:
-        quats: (..., 4, 4) float in ARM_BONES order, or (..., 6, 4) with the
-            shoulder bones after them, local rotations as solved.
-
-    Returns:
-        (..., 4, 3) float unit directions in the torso frame, Unity coordinates.
-    """
-    q = np.asarray(quats, dtype=np.float64)
-    if q.shape[-1] != 4 or q.ndim < 2 or q.shape[-2] not in (4, 6):
-        raise ValueError(f"quats must have shape (..., 4, 4) or (..., 6, 4), got {q.shape}")
-    upper = q[..., 0:4:2, :]
-    if q.shape[-2] == 6:
-        upper = quaternion_multiply(q[..., 4:6, :], upper)
-    lower_global = quaternion_multiply(upper, q[..., 1:4:2, :])
-    glob = np.stack([upper[..., 0, :], lower_global[..., 0, :], upper[..., 1, :], lower_global[..., 1, :]], axis=-2)
-    return rotate(glob, REST_DIRECTIONS)
-
-
-def _positive_w(q: FloatArray) -> FloatArray:
-    return np.where(q[..., 3:] < 0, -q, q)
-
-
-def hinge_rotation(quats: npt.ArrayLike, axis: npt.ArrayLike) -> FloatArray:
-    """The part of rotations that turns about ``axis`` (swing-twist decomposition).
-
-    ``q = q_swing q_twist`` with ``q_twist`` about ``axis``: what a rig keeps
-    of a streamed forearm rotation when its elbow bends only about its hinge
-    (the rest, swing about any other axis, is dropped).
-
-    Args:
-        quats: (..., 4) float ``(x, y, z, w)`` unit quaternions.
-        axis: (..., 3) float unit axis (broadcast).
-
-    Returns:
-        (..., 4) float unit quaternion about ``axis`` with ``w >= 0``; the
-        identity where ``q`` has no part about ``axis`` (a 180-degree swing).
-    """
-    q = np.asarray(quats, dtype=np.float64)
-    ax = np.broadcast_to(np.asarray(axis, dtype=np.float64), q[..., :3].shape)
-    proj = np.sum(q[..., :3] * ax, axis=-1, keepdims=True)
-    t = np.concatenate([proj * ax, q[..., 3:]], axis=-1)
-    norm = np.linalg.norm(t, axis=-1, keepdims=True)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        out = np.where(norm > 1e-12, t / norm, _IDENTITY)
-    return _positive_w(out)
 
 
 def shoulder_rotations(points: npt.ArrayLike) -> FloatArray:
@@ -294,7 +120,7 @@ def shoulder_rotations(points: npt.ArrayLike) -> FloatArray:
         end up, by ``atan2(rise, SHOULDER_REACH)`` within SHOULDER_LIMITS;
         nan where the torso frame is.
     """
-    p = _points(points)
+    p = as_markers(points)
     rise = p[..., [LEFT_SHOULDER, RIGHT_SHOULDER], 1]
     lo, hi = np.radians(SHOULDER_LIMITS)
     theta = np.clip(np.arctan2(rise, SHOULDER_REACH), lo, hi)
@@ -387,13 +213,13 @@ class ArmSolver:
         Raises:
             ValueError: when points is not (n, 6, 3).
         """
-        p = _points(points)
+        p = as_markers(points)
         if p.ndim != 3:
             raise ValueError(f"points must have shape (n, 6, 3), got {p.shape}")
         d = segment_directions(p)  # (n, 4, 3): a->b for upper arms, b->c for forearms
         b, c = d[:, 0::2, :], d[:, 1::2, :]  # (n, 2, 3): left arm, right arm
         a = np.broadcast_to(REST_DIRECTIONS[0::2], b.shape)
-        q_swing = rotation_between(a, b, _UP)  # eqs. 14-16
+        q_swing = rotation_between(a, b, UP)  # eqs. 14-16
         if self.method == "minimal":
             q_u, q_l = q_swing, self._minimal_lower(q_swing, b, c)
         else:
@@ -403,31 +229,31 @@ class ArmSolver:
         if self.shoulders:
             q_s = shoulder_rotations(p)  # (n, 2, 4)
             q_u = quaternion_multiply(quaternion_conjugate(q_s), q_u)
-            q[:, 4:6] = _positive_w(q_s)
-        q[:, 0:4:2] = _positive_w(q_u)
-        q[:, 1:4:2] = _positive_w(q_l)
+            q[:, 4:6] = positive_w(q_s)
+        q[:, 0:4:2] = positive_w(q_u)
+        q[:, 1:4:2] = positive_w(q_l)
         return q
 
     @staticmethod
     def _minimal_lower(q_u: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
-        safe_u = np.where(np.isfinite(q_u).all(axis=-1, keepdims=True), q_u, _IDENTITY)
-        hinge = rotate(safe_u, _UP)  # the upper arm's up: perpendicular to b
+        safe_u = np.where(np.isfinite(q_u).all(axis=-1, keepdims=True), q_u, IDENTITY)
+        hinge = rotate(safe_u, UP)  # the upper arm's up: perpendicular to b
         q_bc = rotation_between(b, c, hinge)  # eqs. 17-19, in the torso frame
         q_l = quaternion_multiply(quaternion_multiply(quaternion_conjugate(q_u), q_bc), q_u)
         return q_l / np.linalg.norm(q_l, axis=-1, keepdims=True)
 
     def _twist(self, q_swing: FloatArray, b: FloatArray, c: FloatArray) -> tuple[FloatArray, FloatArray]:
-        m = _cross(b, c)  # (n, 2, 3): |m| = sin(flexion)
+        m = cross(b, c)  # (n, 2, 3): |m| = sin(flexion)
         s = np.linalg.norm(m, axis=-1)
         with np.errstate(invalid="ignore", divide="ignore"):
             hinge = np.where((s >= STRAIGHT)[..., None], m / s[..., None], np.nan)
-        safe = np.where(np.isfinite(q_swing).all(axis=-1, keepdims=True), q_swing, _IDENTITY)
+        safe = np.where(np.isfinite(q_swing).all(axis=-1, keepdims=True), q_swing, IDENTITY)
         swung = rotate(safe, HINGE_AXES)  # the minimal rotation's hinge, perpendicular to b
         self._continue(b, m, s, hinge, swung)
         # The upper arm: the swing a -> b, then a turn about b taking the swung
         # hinge onto the hinge; i.e. the rotation (a, h, a x h) -> (b, n, b x n).
         with np.errstate(invalid="ignore"):
-            phi = np.arctan2(np.sum(_cross(swung, hinge) * b, axis=-1), np.sum(swung * hinge, axis=-1))
+            phi = np.arctan2(np.sum(cross(swung, hinge) * b, axis=-1), np.sum(swung * hinge, axis=-1))
         half = phi[..., None] / 2.0
         q_u = quaternion_multiply(np.concatenate([b * np.sin(half), np.cos(half)], axis=-1), q_swing)
         # The forearm: R(b->c) seen from the upper arm. Where the hinge is the
@@ -485,7 +311,7 @@ def solve_arms_batch(points: npt.ArrayLike, method: str = "twist", *, shoulders:
     Raises:
         SolveError: for an unknown method.
     """
-    p = _points(points)
+    p = as_markers(points)
     solver = ArmSolver(method, shoulders=shoulders)
     q = solver.solve(p.reshape(-1, 6, 3))
     return q.reshape(p.shape[:-2] + q.shape[-2:])
@@ -515,24 +341,9 @@ def solve_arms(points: npt.ArrayLike, method: str = "twist", *, shoulders: bool 
     return {name: q[i].copy() for i, name in enumerate(solver.bones)}
 
 
-def elbow_angle(points: npt.ArrayLike) -> FloatArray:
-    """Angle at each elbow, degrees: 180 = straight arm, 90 = bent square.
-
-    The angle between elbow->shoulder and elbow->hand, the measure of the
-    paper's sec. 6.2 accuracy check (three reconstructed points, ideal 90 and
-    180 degrees).
-
-    Args:
-        points: (..., 6, 3) float, body-frame markers in MARKERS order.
-
-    Returns:
-        (..., 2) float in CHAINS order (right arm, left arm); nan where a
-        marker is missing or a segment has no length.
-    """
-    p = _points(points)
-    out = []
-    for s, e, h in ((RIGHT_SHOULDER, RIGHT_ELBOW, RIGHT_HAND), (LEFT_SHOULDER, LEFT_ELBOW, LEFT_HAND)):
-        u = _unit(p[..., s, :] - p[..., e, :])
-        v = _unit(p[..., h, :] - p[..., e, :])
-        out.append(np.degrees(np.arctan2(np.linalg.norm(_cross(u, v), axis=-1), np.sum(u * v, axis=-1))))
-    return np.stack(out, axis=-1)
+__all__ = [
+    "ARM_BONES", "HINGE_AXES", "METHODS", "MIN_SEGMENT", "REST_DIRECTIONS", "SEGMENTS", "SHOULDER_AXES", "SHOULDER_BONES",
+    "SHOULDER_LIMITS", "SHOULDER_REACH", "SHOULDER_WIDTHS", "STRAIGHT", "ArmSolver", "SolveError", "bone_directions",
+    "elbow_angle", "hinge_rotation", "quaternion_conjugate", "quaternion_multiply", "rotation_between",
+    "segment_directions", "shoulder_rotations", "solve_arms", "solve_arms_batch", "torso_frame",
+]

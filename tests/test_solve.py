@@ -1,4 +1,4 @@
-"""Arm rotations (eqs. 14-19): known poses (both solutions), forward kinematics, torso frame, the
+"""Arm rotations (eqs. 14-19): known poses (both solutions), checked by forward kinematics, the
 elbow hinge, twist continuity through straight arms, shoulder parenting, degenerate input."""
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ from armcap.solve import (
     hinge_rotation,
     quaternion_conjugate,
     quaternion_multiply,
-    rotation_between,
     segment_directions,
     shoulder_rotations,
     solve_arms,
@@ -161,22 +160,6 @@ def test_rotations_reproduce_marker_directions(method: str) -> None:
     np.testing.assert_allclose(segment_directions(p)[:, 1], manual * [-1, 1, 1], atol=1e-12)
 
 
-def test_torso_frame_definition() -> None:
-    p = POSE_TARGETS[0].copy()
-    np.testing.assert_allclose(torso_frame(p), np.eye(3), atol=1e-15)
-    # Shoulders turned 30 degrees about up and tilted: X follows the shoulders,
-    # Y is up made perpendicular, Z = X x Y, a proper rotation.
-    p[LEFT_SHOULDER] = [40, 10, -25]
-    p[RIGHT_SHOULDER] = [-45, -5, 20]
-    f = torso_frame(p)
-    x = p[LEFT_SHOULDER] - p[RIGHT_SHOULDER]
-    np.testing.assert_allclose(f[:, 0], x / np.linalg.norm(x), atol=1e-15)
-    assert abs(f[:, 1] @ x) < 1e-12 and f[1, 1] > 0 and f[0, 1] * x[0] <= 0
-    np.testing.assert_allclose(f.T @ f, np.eye(3), atol=1e-15)
-    assert np.linalg.det(f) == pytest.approx(1.0)
-    np.testing.assert_allclose(f[:, 2], np.cross(f[:, 0], f[:, 1]), atol=1e-15)
-
-
 @pytest.mark.parametrize("method", METHODS)
 def test_turned_or_side_leaning_performer_gives_same_rotations(method: str) -> None:
     # For a turn about up followed by a lean about forward, the torso frame
@@ -186,20 +169,6 @@ def test_turned_or_side_leaning_performer_gives_same_rotations(method: str) -> N
     r = _rot([0, 1, 0], 35.0) @ _rot([0, 0, 1], -20.0)
     moved = p @ r.T + np.array([0.0, 40.0, -10.0])
     np.testing.assert_allclose(solve_arms_batch(moved, method), solve_arms_batch(p, method), atol=1e-9)
-
-
-def test_rotation_between_is_eqs_15_16() -> None:
-    rng = np.random.default_rng(2)
-    a, b = rng.normal(size=(2, 200, 3))
-    q = rotation_between(a, b)
-    axis = np.cross(a, b)
-    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
-    alpha = np.arccos(np.sum(a * b, 1) / np.linalg.norm(a, axis=1) / np.linalg.norm(b, axis=1))
-    expected = np.column_stack([axis * np.sin(alpha / 2)[:, None], np.cos(alpha / 2)])
-    np.testing.assert_allclose(q, expected, atol=1e-12)
-    # Tiny angles stay accurate where arccos would lose half the digits.
-    tiny = rotation_between([1.0, 0, 0], [1.0, 1e-9, 0])
-    np.testing.assert_allclose(tiny, [0, 0, 5e-10, 1.0], rtol=1e-6, atol=1e-15)
 
 
 @pytest.mark.parametrize("method", METHODS)
@@ -306,13 +275,6 @@ def test_forearm_turns_about_the_hinge_only() -> None:
         kept = hinge_rotation(qm[sel, lo], h)
         off_minimal.append(np.degrees(2 * np.arccos(np.clip(np.abs(np.sum(kept * qm[sel, lo], axis=1)), 0, 1))))
     assert np.median(np.concatenate(off_minimal)) > 30.0
-
-
-def test_hinge_rotation_is_the_twist_part() -> None:
-    twist = np.array([0, np.sin(np.radians(15)), 0, np.cos(np.radians(15))])  # 30 degrees about +Y
-    swing = np.array([np.sin(np.radians(10)) * 0.6, 0, np.sin(np.radians(10)) * 0.8, np.cos(np.radians(10))])
-    np.testing.assert_allclose(hinge_rotation(quaternion_multiply(swing, twist), [0, 1, 0]), twist, atol=1e-12)
-    np.testing.assert_allclose(hinge_rotation([1.0, 0, 0, 0], [0, 1, 0]), I)  # 180 about X: no part about Y
 
 
 def _straightening(rng: np.random.Generator, n: int = 60, noise: float = 0.3) -> np.ndarray:
@@ -442,26 +404,6 @@ def test_unknown_method() -> None:
         ArmSolver().solve(np.zeros((2, 2, 6, 3)))
 
 
-def test_elbow_angle() -> None:
-    np.testing.assert_allclose(elbow_angle(POSE_TARGETS[0]), [180, 180], atol=1e-12)
-    np.testing.assert_allclose(elbow_angle(POSE_TARGETS[3]), [90, 90], atol=1e-12)
-    p = _body([125, 0, 0], [125 + 75 * np.cos(np.radians(60)), 75 * np.sin(np.radians(60)), 0],
-              [-125, 0, 0], [-125, 0, 0])
-    a = elbow_angle(p)
-    assert a[1] == pytest.approx(120.0)  # forearm raised 60 degrees from straight
-    assert np.isnan(a[0])  # right hand on the elbow: no forearm
-    assert elbow_angle(np.stack([POSE_TARGETS[0], POSE_TARGETS[3]])).shape == (2, 2)
-
-
-def test_quaternion_multiply_composes_rotations() -> None:
-    rng = np.random.default_rng(4)
-    q1, q2 = rng.normal(size=(2, 10, 4))
-    q1 /= np.linalg.norm(q1, axis=1, keepdims=True)
-    q2 /= np.linalg.norm(q2, axis=1, keepdims=True)
-    v = rng.normal(size=(10, 3))
-    np.testing.assert_allclose(rotate(quaternion_multiply(q1, q2), v), rotate(q1, rotate(q2, v)), atol=1e-12)
-
-
 def test_shapes() -> None:
     with pytest.raises(ValueError):
         solve_arms(np.zeros((5, 3)))
@@ -469,7 +411,3 @@ def test_shapes() -> None:
         solve_arms(np.zeros((2, 6, 3)))
     with pytest.raises(ValueError):
         solve_arms_batch(np.zeros((3, 6, 2)))
-    with pytest.raises(ValueError):
-        bone_directions(np.zeros((3, 4)))
-    with pytest.raises(ValueError):
-        bone_directions(np.zeros((5, 4)))
