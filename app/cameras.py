@@ -16,7 +16,7 @@ from typing import Callable
 
 import cv2
 
-from .sources import SourceError
+from .sources import SourceError, open_video
 
 #: What a profile or the command line names a camera by: an index, a video file, or "sim".
 CameraSpec = int | str
@@ -92,13 +92,7 @@ def open_camera(config: CameraConfig) -> cv2.VideoCapture:
     if config.is_simulator:
         raise SourceError("the simulator is not a camera: use armcap.sources.SimulatorSource")
     if config.is_file:
-        path = os.fspath(config.source)
-        if not os.path.isfile(path):
-            raise SourceError(f"video {path!r} does not exist")
-        cap = cv2.VideoCapture(path)
-        if not cap.isOpened():
-            raise SourceError(f"video {path!r} could not be opened")
-        return cap
+        return open_video(str(config.source))
     index = int(config.source)
     if sys.platform.startswith("linux") and config.backend in (cv2.CAP_ANY, cv2.CAP_V4L2) \
             and not os.path.exists(f"/dev/video{index}"):

@@ -44,6 +44,24 @@ def _describe(spec: str | int) -> str:
     return f"camera {spec}" if isinstance(spec, int) else repr(os.fspath(spec))
 
 
+def open_video(path: str | os.PathLike[str]) -> cv2.VideoCapture:
+    """``cv2.VideoCapture`` of a video file, checked.
+
+    Raises:
+        SourceError: the file does not exist, is not a file, or OpenCV cannot open it.
+    """
+    path = os.fspath(path)
+    if not os.path.exists(path):
+        raise SourceError(f"video {path!r} does not exist")
+    if not os.path.isfile(path):
+        raise SourceError(f"video {path!r} is not a file")
+    cap = cv2.VideoCapture(path)
+    if not cap.isOpened():
+        cap.release()
+        raise SourceError(f"video {path!r} cannot be opened")
+    return cap
+
+
 def parse_spec(text: str) -> str | int:
     """A command-line video argument: a camera index (``"0"``) or a file path."""
     return int(text) if text.isdigit() else text
@@ -138,10 +156,7 @@ class VideoPair:
     @staticmethod
     def _open(spec: str | int) -> cv2.VideoCapture:
         if isinstance(spec, str):
-            if not os.path.exists(spec):
-                raise SourceError(f"video {spec!r} does not exist")
-            if not os.path.isfile(spec):
-                raise SourceError(f"video {spec!r} is not a file")
+            return open_video(spec)
         cap = cv2.VideoCapture(spec)
         if not cap.isOpened():
             raise SourceError(f"{_describe(spec)} cannot be opened as a video")

@@ -47,8 +47,10 @@ def test_open_camera_on_files_and_absent_devices(tmp_path):
     with pytest.raises(SourceError, match="does not exist"):
         open_camera(CameraConfig(str(tmp_path / "none.avi")))
     (tmp_path / "junk.avi").write_text("not a video")
-    with pytest.raises(SourceError, match="could not be opened"):
+    with pytest.raises(SourceError, match="cannot be opened"):
         open_camera(CameraConfig(str(tmp_path / "junk.avi")))
+    with pytest.raises(SourceError, match="is not a file"):
+        open_camera(CameraConfig(str(tmp_path)))
     with pytest.raises(SourceError, match="simulator"):
         open_camera(CameraConfig("sim"))
     if not (sys.platform.startswith("linux") and os.path.exists("/dev/video9")):

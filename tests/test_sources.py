@@ -2,7 +2,7 @@ import cv2
 import numpy as np
 import pytest
 
-from armcap.sources import SourceError, VideoPair, parse_spec
+from armcap.sources import SourceError, VideoPair, open_video, parse_spec
 
 
 def write_video(path, n, size=(160, 120), fps=30.0):
@@ -47,6 +47,21 @@ def test_missing_file(tmp_path):
     right = write_video(tmp_path / "r.mp4", 5)
     with pytest.raises(SourceError, match="does not exist"):
         VideoPair([str(tmp_path / "nope.mp4"), right])
+
+
+def test_open_video(tmp_path):
+    cap = open_video(tmp_path / write_video(tmp_path / "v.mp4", 3))
+    try:
+        assert int(cap.get(cv2.CAP_PROP_FRAME_WIDTH)) == 160
+    finally:
+        cap.release()
+    with pytest.raises(SourceError, match="^video '.*none.mp4' does not exist$"):
+        open_video(tmp_path / "none.mp4")
+    with pytest.raises(SourceError, match="is not a file"):
+        open_video(tmp_path)
+    (tmp_path / "junk.mp4").write_text("not a video")
+    with pytest.raises(SourceError, match="^video '.*junk.mp4' cannot be opened$"):
+        open_video(str(tmp_path / "junk.mp4"))
 
 
 def test_unreadable_file(tmp_path):
