@@ -202,6 +202,14 @@ def project_vectors(vectors: FloatArray, points: FloatArray) -> FloatArray:
     return vectors[:, None, 6:7] * xy * factor + vectors[:, None, 7:9]
 
 
+def _per_camera(image: npt.ArrayLike, intrinsics: FloatArray) -> FloatArray:
+    """``image`` as floats, checked to be ``(c, ..., 2)``: pixels of each of the ``c`` cameras of ``intrinsics``."""
+    im = np.asarray(image, dtype=np.float64)
+    if im.ndim < 2 or im.shape[-1] != 2 or len(intrinsics) != im.shape[0]:
+        raise ValueError(f"image must have shape ({len(intrinsics)}, ..., 2), got {im.shape}")
+    return im
+
+
 def _k_dist(row: FloatArray) -> tuple[FloatArray, FloatArray]:
     f, cx, cy, k1, k2 = row
     return np.array([[f, 0.0, cx], [0.0, f, cy], [0.0, 0.0, 1.0]]), np.array([k1, k2, 0.0, 0.0, 0.0])
@@ -220,12 +228,13 @@ def undistort_points(image: FloatArray, intrinsics: FloatArray) -> FloatArray:
 
     Returns:
         (c, ..., 2) float pinhole pixels.
+
+    Raises:
+        ValueError: when image is not (c, ..., 2).
     """
     import cv2
 
-    im = np.asarray(image, dtype=np.float64)
-    if im.ndim < 2 or im.shape[-1] != 2 or len(intrinsics) != im.shape[0]:
-        raise ValueError(f"image must have shape ({len(intrinsics)}, ..., 2), got {im.shape}")
+    im = _per_camera(image, intrinsics)
     out = np.empty_like(im)
     for k, row in enumerate(np.asarray(intrinsics, dtype=np.float64)):
         pts = np.ascontiguousarray(im[k].reshape(-1, 1, 2))
@@ -245,10 +254,11 @@ def distort_points(image: FloatArray, intrinsics: FloatArray) -> FloatArray:
 
     Returns:
         (c, ..., 2) float distorted pixels.
+
+    Raises:
+        ValueError: when image is not (c, ..., 2).
     """
-    im = np.asarray(image, dtype=np.float64)
-    if im.ndim < 2 or im.shape[-1] != 2 or len(intrinsics) != im.shape[0]:
-        raise ValueError(f"image must have shape ({len(intrinsics)}, ..., 2), got {im.shape}")
+    im = _per_camera(image, intrinsics)
     shape = (im.shape[0],) + (1,) * (im.ndim - 1)
     f = intrinsics[:, 0].reshape(shape)
     c = intrinsics[:, 1:3].reshape(shape[:-1] + (2,))
