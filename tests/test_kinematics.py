@@ -11,15 +11,6 @@ from armcap.kinematics import (ARM_BONES, REST_DIRECTIONS, as_markers, bone_dire
 from armcap.markers import LEFT_ELBOW, LEFT_HAND, LEFT_SHOULDER, RIGHT_ELBOW, RIGHT_HAND, RIGHT_SHOULDER
 
 
-def _body(left_elbow: list[float], left_hand: list[float], right_elbow: list[float], right_hand: list[float]) -> np.ndarray:
-    p = np.zeros((6, 3))
-    p[LEFT_SHOULDER] = [50, 0, 0]
-    p[RIGHT_SHOULDER] = [-50, 0, 0]
-    p[LEFT_ELBOW], p[LEFT_HAND] = left_elbow, left_hand
-    p[RIGHT_ELBOW], p[RIGHT_HAND] = right_elbow, right_hand
-    return p
-
-
 def test_torso_frame_definition() -> None:
     p = POSE_TARGETS[0].copy()
     np.testing.assert_allclose(torso_frame(p), np.eye(3), atol=1e-15)
@@ -50,8 +41,9 @@ def test_t_pose_segments_lie_along_the_rest_directions() -> None:
 def test_elbow_angle() -> None:
     np.testing.assert_allclose(elbow_angle(POSE_TARGETS[0]), [180, 180], atol=1e-12)
     np.testing.assert_allclose(elbow_angle(POSE_TARGETS[3]), [90, 90], atol=1e-12)
-    p = _body([125, 0, 0], [125 + 75 * np.cos(np.radians(60)), 75 * np.sin(np.radians(60)), 0],
-              [-125, 0, 0], [-125, 0, 0])
+    p = POSE_TARGETS[0].copy()  # the T-pose: elbows at x = +-125
+    p[LEFT_HAND] = [125 + 75 * np.cos(np.radians(60)), 75 * np.sin(np.radians(60)), 0]
+    p[RIGHT_HAND] = p[RIGHT_ELBOW]
     a = elbow_angle(p)
     assert a[1] == pytest.approx(120.0)  # forearm raised 60 degrees from straight
     assert np.isnan(a[0])  # right hand on the elbow: no forearm
