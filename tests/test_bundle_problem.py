@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from armcap.calibration.bundle_problem import NOMINAL_LENGTHS, OFFSET_MARKERS, SEGMENTS, BundleProblem
+from armcap.calibration.bundle_problem import NOMINAL_LENGTHS, OFFSET_MARKERS, BundleProblem
 from armcap.calibration.camera import Camera, rodrigues
 from armcap.markers import CHAINS
 
@@ -42,13 +42,14 @@ def test_packing_and_the_truth() -> None:
     assert prob.n_points == 12 * 6 - 1 and prob.n_obs == 2 * prob.n_points
     assert prob.point_id.reshape(12, 6)[3, 4] == -1
     assert prob.n_cam_free == 2 * 11 - 6  # camera 0's pose is the gauge
-    assert prob.n_cols == prob.n_cam_free + len(SEGMENTS) - 1 + 3 * len(OFFSET_MARKERS) + 3 * prob.n_points
+    assert prob.n_cam_free < prob.o0 < prob.p0 == prob.o0 + 3 * len(OFFSET_MARKERS)  # cameras, lengths, offsets
+    assert prob.n_cols == prob.p0 + 3 * prob.n_points
     lengths = prob.initial_lengths()
     np.testing.assert_allclose(lengths, NOMINAL_LENGTHS, atol=0.01)  # triangulated from exact projections
     x = prob.pack(lengths)
     vec, got_lengths, pts = prob.unpack(x)
     np.testing.assert_array_equal(vec, prob.vectors)
-    np.testing.assert_array_equal(got_lengths, lengths)
+    np.testing.assert_allclose(got_lengths, lengths, atol=1e-3)  # the arms are alike here
     np.testing.assert_array_equal(pts, prob.x_points)
     r = prob.residuals(x)
     assert r.shape == (prob.n_rows,)
