@@ -19,6 +19,7 @@ from .calibration.poses import average_pose_points, calibrate_poses
 from .calibration.triangulate import confidence_from_error, project_all, triangulate
 from .chains import SegmentLengths, place_single_view
 from .errors import ArmcapError
+from .fit import fit_chains
 from .identity import find_swaps, fundamental, locate, wrong_views
 from .markers import MARKERS, RGB
 from .hold import BACK, EASE, HOLD, PoseHold
@@ -259,6 +260,9 @@ class Pipeline:
         # Two views: the reprojection error says how well they agree; one view: half as sure.
         geometry = np.where(np.isfinite(error), confidence_from_error(error), SINGLE_VIEW_CONFIDENCE)
         confidence = np.where(np.isfinite(position[..., 0]), mean_conf * geometry, 0.0)
+        if len(self.params) >= 2 and n:
+            ideal = np.moveaxis(self.calibration.undistort(np.moveaxis(image, 1, 0)), 0, 1)
+            position = fit_chains(self.params, ideal, position, self.lengths.lengths[1:].reshape(2, 2))
         t1 = clock()
         t = np.asarray(times, dtype=np.float64)
         if np.any(np.diff(t) <= 0) or not np.isfinite(t).all():

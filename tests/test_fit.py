@@ -1,0 +1,83 @@
+"""Both arms fitted as rigid two-segment chains to their markers' views."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from armcap.calibration.dlt import solve_dlt
+from armcap.calibration.triangulate import project_all, triangulate
+from armcap.fit import fit_chains
+from armcap.markers import CHAINS
+
+K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
+#: right_hand .. left_hand, body units; the left arm hangs straight down.
+BODY = np.array([[-60.0, -40.0, 90.0], [-70.0, -50.0, 20.0], [-50.0, 0.0, 0.0],
+                 [50.0, 0.0, 0.0], [50.0, -75.0, 0.0], [50.0, -150.0, 0.0]])
+
+
+def _params() -> np.ndarray:
+    cal = np.random.default_rng(0).uniform(-150.0, 150.0, size=(20, 3))
+    out = []
+    for yaw in (-0.35, 0.35):
+        rvec = cv2.Rodrigues(cv2.Rodrigues(np.array([0.0, np.pi + yaw, 0.0]))[0])[0].ravel()
+        uv, _ = cv2.projectPoints(cal.reshape(-1, 1, 3), rvec, np.array([0.0, 0.0, 500.0]), K, np.zeros(5))
+        out.append(solve_dlt(cal, uv.reshape(-1, 2) + 0.5))
+    return np.stack(out)
+
+
+def _lengths(x: np.ndarray) -> np.ndarray:
+    return np.array([[np.linalg.norm(x[s] - x[e]), np.linalg.norm(x[e] - x[h])] for s, e, h in CHAINS])
+
+
+def _views(params: np.ndarray, x: np.ndarray) -> np.ndarray:
+    return project_all(params, x)[None]  # (1, c, 6, 2)
+
+
+def test_exact_views_and_lengths_fit_the_truth_from_a_poor_start() -> None:
+    params = _params()
+    start = BODY + np.random.default_rng(1).normal(0.0, 4.0, BODY.shape)
+    fitted = fit_chains(params, _views(params, BODY), start[None], _lengths(BODY))
+    np.testing.assert_allclose(fitted[0], BODY, atol=1e-6)
+
+
+def test_a_view_off_the_joint_moves_the_joint_less_than_triangulation_does() -> None:
+    params = _params()
+    image = _views(params, BODY)
+    image[0, 1, 1] += (6.0, 0.0)  # the right elbow's band seen 6 px off in the right camera
+    alone, _, _ = triangulate(params, image[0])
+    fitted = fit_chains(params, image, alone[None], _lengths(BODY))[0]
+    assert np.linalg.norm(fitted[1] - BODY[1]) < 0.5 * np.linalg.norm(alone[1] - BODY[1])
+    np.testing.assert_allclose(_lengths(fitted), _lengths(BODY), atol=1e-9)  # the chain stays rigid
+
+
+def test_one_view_of_a_marker_is_enough_and_no_view_leaves_the_arm_alone() -> None:
+    params = _params()
+    image = _views(params, BODY)
+    image[0, 0, 5] = np.nan  # left hand: the right camera only
+    image[0, :, 0] = np.nan  # right hand: no camera
+    start = BODY + 2.0
+    start[0] = np.nan
+    fitted = fit_chains(params, image, start[None], _lengths(BODY))[0]
+    np.testing.assert_allclose(fitted[[3, 4, 5]], BODY[[3, 4, 5]], atol=1e-6)
+    np.testing.assert_array_equal(fitted[[1, 2]], start[[1, 2]])  # the right arm: unchanged
+    assert np.isnan(fitted[0]).all()
+
+
+def test_a_view_on_the_wrong_spot_pulls_little() -> None:
+    params = _params()
+    image = _views(params, BODY)
+    image[0, 0, 4] += (60.0, -40.0)  # left elbow mistracked in the left camera
+    start, _, _ = triangulate(params, image[0])
+    fitted = fit_chains(params, image, start[None], _lengths(BODY))[0]
+    # Huber weights: a third of triangulation's error (plain least squares keeps two thirds)
+    assert np.linalg.norm(fitted[4] - BODY[4]) < 0.4 * np.linalg.norm(start[4] - BODY[4])
+
+
+def test_bad_shapes_raise() -> None:
+    params = _params()
+    with pytest.raises(ValueError, match="image"):
+        fit_chains(params, np.zeros((1, 3, 6, 2)), BODY[None], _lengths(BODY))
+    with pytest.raises(ValueError, match="lengths"):
+        fit_chains(params, _views(params, BODY), BODY[None], np.ones(4))
