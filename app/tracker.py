@@ -183,6 +183,7 @@ class Tracker:
         self.frame = 0
         self.lost_for = np.zeros(k, np.intp)  # frames each filter has been lost
         self.hints: FloatArray = np.full((k, 2), np.nan)  # where the other views expect a lost marker
+        self._hint_failed = np.zeros(k, bool)  # reseeded on a hint last frame and still lost
         self._blob_cache: dict[tuple, tuple[FloatArray, FloatArray]] = {}
         self._images: list[Image] = []  # this frame's, for blobs()
 
@@ -311,10 +312,10 @@ class Tracker:
             good = self._recover(imgs, good)  # updates points of the filters it revives
         live = ~self.lost
         bank.resample(which=live)
-        self._fix_duplicates(good)
+        self._refine(imgs)
+        self._fix_duplicates(good)  # after refining: two filters moved onto one blob's centroid meet there
         live = ~self.lost
         self.points[~live] = np.nan
-        self._refine(imgs)
         self.last[live] = self.points[live]
         self.confidence[:] = np.where(live, np.minimum(1.0, good / (CONFIDENT_FRACTION * self.n_particles)), 0.0)
         c = self.n_cameras
@@ -344,10 +345,11 @@ class Tracker:
 
         It does when another live filter sits on it, or when another filter's
         position (the current estimate if live, else its last one) is nearer
-        to it than ``k``'s last position.
+        to it than ``k``'s last position, while that is recent (a filter lost
+        for over :data:`PATIENT_AFTER` frames has no say where its marker is now).
         """
         cam, m = divmod(k, N_MARKERS)
-        mine = self.last[k]
+        mine = self.last[k] if self.lost_for[k] <= PATIENT_AFTER else np.full(2, np.nan)
         for other in self.model.members(m):
             j = cam * N_MARKERS + other
             if j == k:
@@ -395,12 +397,15 @@ class Tracker:
         bank = self._require()
         reseeded: list[int] = []
         self.lost_for = np.where(self.lost, self.lost_for + 1, 0)
+        hinted: list[int] = []
         for k in np.flatnonzero(self.lost):
             hint = self.hints[k]
-            if np.all(np.isfinite(hint)) and not self._claimed(k, hint, HINT_SPREAD):
+            if np.all(np.isfinite(hint)) and not self._hint_failed[k] and not self._claimed(k, hint, HINT_SPREAD):
                 bank.reseed([k], hint[None], HINT_SPREAD)  # where the other views put it
                 reseeded.append(int(k))
+                hinted.append(int(k))
                 continue
+            self._hint_failed[k] = False  # searched this frame: the next hint is tried again
             if self.lost_for[k] > PATIENT_AFTER and (self.frame + k) % 2:
                 continue  # long hidden: search every other frame
             img = imgs[k // N_MARKERS]
@@ -422,6 +427,8 @@ class Tracker:
             self._weigh(ks, d2)
             self.lost[ks] = good[ks] < self.min_good
             self.points[ks] = np.where(self.lost[ks, None], np.nan, bank.estimate()[ks])
+            if hinted:  # a hint that found nothing gives way to a search next frame
+                self._hint_failed[hinted] = self.lost[hinted]
         return good
 
     def _fix_duplicates(self, good: npt.NDArray[np.intp]) -> None:

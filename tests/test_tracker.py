@@ -186,3 +186,40 @@ def test_a_lost_filter_comes_back_where_the_hint_puts_it() -> None:
     state = tracker.update(scene.frame(40))
     assert not state.lost[:, 0].any()
     assert errors(state.points, 40)[:, 0].max() < 3.0
+
+
+def test_a_hint_that_finds_nothing_gives_way_to_a_search() -> None:
+    """The other views keep pointing at an empty spot: the filter still finds its disc itself."""
+    scene = Scene(5)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=5)
+    tracker.start(scene.frame(0))
+    for i in range(1, 8):
+        tracker.update(scene.frame(i, hide=(5,)))
+    wrong = np.full((2, 6, 2), np.nan)
+    wrong[:, 5] = (40.0, 40.0)  # nothing there
+    back = None
+    for i in range(8, 20):
+        tracker.hint(wrong)
+        state = tracker.update(scene.frame(i))
+        if not state.lost[:, 5].any() and errors(state.points, i)[:, 5].max() < 3.0:
+            back = i
+            break
+    assert back is not None and back <= 12, back
+
+
+def test_a_long_lost_filter_takes_its_own_disc_even_nearer_its_twin() -> None:
+    """A shared-colour filter lost long ago, far away: where it was says nothing of its disc now."""
+    scene = Scene(6)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=6)
+    tracker.start(scene.frame(0))
+    tracker.update(scene.frame(0))
+    for cam in range(2):  # left_elbow's filter last saw its marker in the far corner, then lost it
+        tracker.reseed(cam, 4, (630.0, 470.0))
+        tracker.mark_lost(cam, 4)
+    for i in range(1, 10):
+        state = tracker.update(scene.frame(i, hide=(4,)))
+        assert state.lost[:, 4].all()
+    for i in range(10, 16):  # its disc is nearer the right shoulder's (same pink) than that corner
+        state = tracker.update(scene.frame(i))
+    assert not state.lost[:, 4].any()
+    assert errors(state.points, 15)[:, [2, 4]].max() < 3.0
