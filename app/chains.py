@@ -1,5 +1,5 @@
-"""The arm chains' constant lengths: measured as the session goes, and used to
-place a marker that only one camera sees.
+"""The arm chains' constant lengths: measured as the session goes, used to
+place a marker that only one camera sees and to catch one that breaks the body.
 
 A marker seen by one camera lies on that camera's ray through its image
 point. Its chain neighbour (the shoulder for an elbow, the elbow for a hand,
@@ -43,6 +43,8 @@ MEASURE_PX = 3.0
 REFRESH = 50
 #: A measurement more than this fraction off the current length is not taken.
 MEASURE_TOLERANCE = 0.25
+#: A segment more than this fraction off its length is broken (:func:`implausible`).
+BROKEN = 0.5
 
 
 class SegmentLengths:
@@ -207,3 +209,37 @@ def misfit(marker: int, candidates: npt.ArrayLike, position: npt.ArrayLike, leng
                 total += np.abs(np.linalg.norm(x - other, axis=1) - float(lengths[s]))
                 count += 1
     return total / count if count else np.full(len(x), np.nan)
+
+
+def implausible(position: npt.ArrayLike, lengths: npt.ArrayLike, tolerance: float = BROKEN) -> npt.NDArray[np.bool_]:
+    """The markers whose 3D positions break the body: a filter on something else in both cameras.
+
+    Both cameras can follow the same wrong thing (a marker-coloured object
+    that a sudden change of light left ungreyed), whose views then meet in
+    3D. The body still tells: a segment is broken when its length is more
+    than ``tolerance`` off, and a marker with two known segments (an elbow,
+    a shoulder) that are both broken is elsewhere. A hand has one segment,
+    which cannot tell the hand's fault from its elbow's (an elbow hidden
+    behind its glove): hands are left to the other checks.
+
+    Args:
+        position : (6, 3) float, the markers (nan = unknown).
+        lengths : (5,) float, :data:`SEGMENTS` lengths.
+        tolerance: the fraction of a length beyond which a segment is broken.
+
+    Returns:
+        (6,) bool.
+    """
+    x = np.asarray(position, dtype=np.float64)
+    check_shape(x, (6, 3), "position")
+    seg = np.asarray(SEGMENTS)
+    length = np.asarray(lengths, dtype=np.float64)
+    d = np.linalg.norm(x[seg[:, 0]] - x[seg[:, 1]], axis=1)
+    known = np.isfinite(d)
+    with np.errstate(invalid="ignore"):
+        broken = known & (np.abs(d - length) > tolerance * length)
+    ends = np.zeros((len(SEGMENTS), 6), bool)
+    ends[np.arange(len(SEGMENTS)), seg[:, 0]] = ends[np.arange(len(SEGMENTS)), seg[:, 1]] = True
+    n_known = (ends & known[:, None]).sum(axis=0)  # (6,) segments to known neighbours
+    n_broken = (ends & broken[:, None]).sum(axis=0)
+    return (n_known >= 2) & (n_broken == n_known)

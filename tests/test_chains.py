@@ -8,7 +8,7 @@ import pytest
 
 from armcap.calibration.dlt import solve_dlt
 from armcap.calibration.triangulate import project_all
-from armcap.chains import NOMINAL, SEGMENTS, SegmentLengths, on_sphere, place_single_view, rays
+from armcap.chains import NOMINAL, SEGMENTS, SegmentLengths, implausible, on_sphere, place_single_view, rays
 
 K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
 #: A performer bending both arms: right_hand .. left_hand, body units.
@@ -104,3 +104,16 @@ def test_shapes_are_checked() -> None:
         SegmentLengths().update(np.zeros((3, 5, 3)), np.zeros((3, 5)))
     with pytest.raises(ValueError):
         place_single_view(_params(), np.zeros((2, 6, 3)), np.zeros((6, 3)), NOMINAL, np.zeros((6, 3)))
+
+
+def test_a_marker_that_breaks_both_its_segments_is_implausible() -> None:
+    x = BODY.copy()
+    lengths = _lengths(BODY)
+    assert not implausible(x, lengths).any()
+    x[4] += (0.0, 150.0, 0.0)  # left elbow on something else: both its segments broken
+    assert implausible(x, lengths).tolist() == [False, False, False, False, True, False]
+    x = BODY.copy()
+    x[0] += (0.0, 0.0, 120.0)  # a hand alone cannot be told from its elbow: left to the other checks
+    assert not implausible(x, lengths).any()
+    x[1] = np.nan  # the right elbow unknown: its shoulder keeps one known segment, its hand none
+    assert not implausible(x, lengths).any()
