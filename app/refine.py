@@ -132,27 +132,3 @@ class BlobRefiner:
             out[k] = centre * step + 0.5 + (x0[t], y0[t])
             area[k] = stats[label, cv2.CC_STAT_AREA] * step * step
         return out, area
-        hsv = cv2.cvtColor(tiles.reshape(-1, size, 3), cv2.COLOR_BGR2HSV).reshape(tiles.shape)
-        m = markers[todo]
-        dh = np.abs(hsv[..., 0].astype(np.int16) - self.hue[m, None, None].astype(np.int16))
-        dh = np.minimum(dh, int(HUE_PERIOD) - dh)
-        masks = ((dh <= HUE_TOLERANCE) & (hsv[..., 1] >= self.min_s[m, None, None])
-                 & (hsv[..., 2] >= self.min_v[m, None, None])).astype(np.uint8)
-        for t, k in enumerate(todo):
-            n, labels, stats, cents = cv2.connectedComponentsWithStats(masks[t], connectivity=8)
-            if n < 2:
-                continue
-            local = (centres[k] - (x0[t], y0[t]) - 0.5) / step  # estimate in tile pixels (centre origin)
-            col, row = min(max(int(local[0]), 0), size - 1), min(max(int(local[1]), 0), size - 1)
-            label = labels[row, col]
-            if label == 0:  # estimate between blobs: the nearest sizeable one
-                sizeable = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
-                if sizeable.size == 0:
-                    continue
-                gaps = np.hypot(*(cents[sizeable] + 0.5 - local).T)
-                label = sizeable[int(np.argmin(gaps))]
-            if stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
-                continue
-            out[k] = cents[label] + 0.5 + (x0[t], y0[t])  # pixel centres -> corner origin
-            area[k] = stats[label, cv2.CC_STAT_AREA]
-        return out, area

@@ -312,10 +312,10 @@ class Tracker:
             good = self._recover(imgs, good)  # updates points of the filters it revives
         live = ~self.lost
         bank.resample(which=live)
-        self._refine(imgs)
-        self._fix_duplicates(good)  # after refining: two filters moved onto one blob's centroid meet there
+        self._fix_duplicates(good)
         live = ~self.lost
         self.points[~live] = np.nan
+        self._refine(imgs)
         self.last[live] = self.points[live]
         self.confidence[:] = np.where(live, np.minimum(1.0, good / (CONFIDENT_FRACTION * self.n_particles)), 0.0)
         c = self.n_cameras
@@ -326,10 +326,22 @@ class Tracker:
         )
 
     def _refine(self, imgs: list[Image]) -> None:
-        """Move every live estimate to its blob's centroid (:mod:`armcap.refine`)."""
+        """Move every live estimate to its blob's centroid (:mod:`armcap.refine`).
+
+        Two same-coloured markers whose bands touch make one blob: both
+        estimates would move to its centroid, which is neither's, so both
+        keep their filters' estimates (which :meth:`_fix_duplicates` found apart).
+        """
+        before = self.points.copy()
         for c, img in enumerate(imgs):
             sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
             self.points[sl], _ = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl])
+        a, b = self._twins
+        if a.size:
+            gap = self.points[a] - self.points[b]
+            merged = np.einsum("ij,ij->i", gap, gap) < OCCUPIED_MARGIN**2  # nan -> False
+            both = np.concatenate([a[merged], b[merged]])
+            self.points[both] = before[both]
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""
@@ -400,7 +412,7 @@ class Tracker:
         hinted: list[int] = []
         for k in np.flatnonzero(self.lost):
             hint = self.hints[k]
-            if np.all(np.isfinite(hint)) and not self._hint_failed[k] and not self._claimed(k, hint, HINT_SPREAD):
+            if np.all(np.isfinite(hint)) and not self._hint_failed[k] and not self._claimed(k, hint, 0.0):
                 bank.reseed([k], hint[None], HINT_SPREAD)  # where the other views put it
                 reseeded.append(int(k))
                 hinted.append(int(k))

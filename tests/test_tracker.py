@@ -223,3 +223,30 @@ def test_a_long_lost_filter_takes_its_own_disc_even_nearer_its_twin() -> None:
         state = tracker.update(scene.frame(i))
     assert not state.lost[:, 4].any()
     assert errors(state.points, 15)[:, [2, 4]].max() < 3.0
+
+
+def test_two_same_coloured_discs_that_touch_keep_their_own_estimates() -> None:
+    """Pink right shoulder and pink left elbow side by side make one blob: its centroid is neither's.
+
+    (Over more frames the two filters' particles spread over both discs and one
+    filter is dropped as a duplicate: the 3D checks have to bring it back.)"""
+    scene = Scene(7)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=7)
+    tracker.start(scene.frame(0))
+    pink = COLOURS["right_shoulder"][::-1]
+    spots = {2: (300.0, 300.0), 4: (323.0, 300.0)}  # radii 12 and 14: the discs overlap
+    for cam in range(2):
+        for m, xy in spots.items():
+            tracker.reseed(cam, m, xy)
+    for i in range(1, 2):
+        frames = []
+        for cam in range(2):
+            img = scene.render(i, cam, hide=(2, 4))
+            for m, (x, y) in spots.items():
+                cv2.circle(img, (int(round((x - 0.5) * 16)), int(round((y - 0.5) * 16))), RADII[m] * 16, pink, -1,
+                           lineType=cv2.LINE_AA, shift=4)
+            frames.append(img)
+        state = tracker.update(frames)
+    for m, xy in spots.items():
+        assert not state.lost[:, m].any()
+        assert np.hypot(*(state.points[:, m] - xy).T).max() < 9.0, (m, state.points[:, m])  # the blob: 11.5 off
