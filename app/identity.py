@@ -85,6 +85,10 @@ FIT_RATIO = 0.5
 #: As tracked, a pair whose views agree and whose segments fit within this
 #: (body units) is not examined further.
 MISFIT = 12.0
+#: A view this close (px) to the projection of its lost twin may be the twin's.
+OCCLUDED_PX = 10.0
+#: ... and is when the twin is nearer the camera by this fraction of the depth (about 7 body units).
+DEPTH_MARGIN = 0.02
 #: The four labellings of a pair: swapped in camera 0, in camera 1.
 LABELLINGS = ((False, False), (True, False), (False, True), (True, True))
 
@@ -209,6 +213,44 @@ def find_swaps(
     return swaps
 
 
+
+
+def nearer_twins(params: FloatArray, points: FloatArray, position: FloatArray,
+                 pairs: Sequence[tuple[int, int]], radius: float = OCCLUDED_PX,
+                 margin: float = DEPTH_MARGIN) -> list[tuple[int, int, int]]:
+    """Views that belong to the nearer of two same-coloured markers.
+
+    Where a same-coloured pair lines up in a camera (an arm crossing in front
+    of the other shoulder), that camera sees one blob, the nearer marker's.
+    A live view of marker ``a`` lying on the projection of its twin ``b``,
+    which the camera has lost and which the other views put in front of
+    ``a``, is ``b``'s: the filters are to be swapped, and ``a`` is hidden.
+
+    Args:
+        params : (c, 11) float, the cameras' DLTs.
+        points : (c, 6, 2) float, this frame's points (undistorted), nan = lost.
+        position : (6, 3) float, the markers' 3D positions (nan = unknown).
+        pairs: marker index pairs that share a colour.
+        radius: how near (px) the view must lie to the twin's projection.
+        margin: how much nearer (fraction of the depth) the twin must be.
+
+    Returns:
+        ``(camera, a, b)`` for each view tracked as ``a`` that is ``b``'s.
+    """
+    check_shape(points, (len(params), None, 2), "points")
+    check_shape(position, (points.shape[1], 3), "position")
+    proj = project_all(params, position)  # (c, 6, 2)
+    depth = position @ np.asarray(params)[:, 8:11].T + 1.0  # (6, c), proportional to each camera's depth
+    out = []
+    for i, j in pairs:
+        for a, b in ((i, j), (j, i)):
+            for c in range(len(params)):
+                view, twin = points[c, a], proj[c, b]
+                if not (np.isfinite(view).all() and np.isfinite(twin).all()) or np.isfinite(points[c, b]).all():
+                    continue
+                if np.hypot(*(view - twin)) < radius and depth[b, c] < (1.0 - margin) * depth[a, c]:
+                    out.append((c, a, b))
+    return out
 
 
 def wrong_views(

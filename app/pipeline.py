@@ -20,7 +20,7 @@ from .calibration.triangulate import confidence_from_error, project_all, triangu
 from .chains import SegmentLengths, implausible, place_single_view
 from .errors import ArmcapError
 from .fit import fit_chains
-from .identity import find_swaps, fundamental, locate, wrong_views
+from .identity import find_swaps, fundamental, locate, nearer_twins, wrong_views
 from .markers import MARKERS, RGB
 from .hold import BACK, EASE, HOLD, PoseHold
 from .hold import REST_POSE as _ARM_REST
@@ -222,6 +222,17 @@ class Pipeline:
         self._age = np.where(known, 0, self._age + 1)
         recent = np.where((self._age <= RECENT)[:, None], self._previous, np.nan)
         x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
+        hidden = nearer_twins(self.params, points, x, self._pairs) if self._pairs else []
+        if hidden:  # a blob that two same-coloured markers line up on is the nearer one's
+            for camera, a, b in hidden:
+                self.tracker.swap(camera, a, b)
+                self.tracker.mark_lost(camera, a)
+                for arr in (state.points, state.confidence, state.lost, points):
+                    arr[camera, [a, b]] = arr[camera, [b, a]]
+                state.points[camera, a], state.confidence[camera, a], state.lost[camera, a] = np.nan, 0.0, True
+                points[camera, a] = np.nan
+            x, err, _ = triangulate(self.params, points)
+            x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
         err[placed] = np.nan
         expected = self.calibration.distort(project_all(self.params, x))  # (c, 6, 2) tracked pixels
         for m in np.flatnonzero(state.lost.all(axis=0)):

@@ -5,7 +5,7 @@ import numpy as np
 
 from armcap.calibration.dlt import solve_dlt
 from armcap.calibration.poses import POSE_TARGETS
-from armcap.identity import epipolar_distance, find_swaps, fundamental
+from armcap.identity import epipolar_distance, find_swaps, fundamental, nearer_twins
 from armcap.chains import NOMINAL
 from armcap.markers import INDEX
 
@@ -134,3 +134,25 @@ def test_a_marker_both_cameras_lost_is_found_among_its_colours_blobs():
     assert locate(p, pink, LE, unknown, NOMINAL, twins=[RS, LE]) is None
     assert locate(p, [b[[0, 2]] if c == 0 else b[[0, 1]] for c, b in enumerate(pink)], LE, position, NOMINAL,
                   twins=[RS, LE]) is None
+
+
+def test_where_two_same_coloured_markers_line_up_the_view_is_the_nearer_ones():
+    """The right elbow crosses in front of the left shoulder; camera 0 sees one blob."""
+    p = params()
+    body = POSE_TARGETS[2].copy()
+    re, ls = INDEX["right_elbow"], INDEX["left_shoulder"]
+    ray = body[ls] - np.array([120.0, 30.0, 420.0])  # camera 0 -> left shoulder
+    body[re] = body[ls] - 0.12 * ray  # on that ray, in front of the shoulder
+    uv = project(body)
+    seen = uv.copy()
+    seen[0, re] = np.nan  # camera 0 tracks the blob as the shoulder's, the elbow lost
+    assert nearer_twins(p, seen, body, [(re, ls)]) == [(0, ls, re)]
+    behind = body.copy()
+    behind[re] = body[ls] + 0.12 * ray  # the elbow behind the shoulder instead: the view stands
+    seen = project(behind)
+    seen[0, re] = np.nan
+    assert nearer_twins(p, seen, behind, [(re, ls)]) == []
+    far = uv.copy()
+    far[0, re] = np.nan
+    far[0, ls] += 30.0  # the view is nowhere near the elbow's projection
+    assert nearer_twins(p, far, body, [(re, ls)]) == []
