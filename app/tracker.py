@@ -81,6 +81,8 @@ PATIENT_AFTER = 5
 OCCUPIED_MARGIN = 6.0
 #: Radius of the disc a lost filter is reseeded in round a hint from the other views, px.
 HINT_SPREAD = 12.0
+#: A live estimate on no blob of its colour for this many frames in a row is lost.
+OFF_BLOB_FRAMES = 3
 #: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
 RECOVER_DISTANCE = 40.0
 
@@ -184,6 +186,7 @@ class Tracker:
         self.lost_for = np.zeros(k, np.intp)  # frames each filter has been lost
         self.hints: FloatArray = np.full((k, 2), np.nan)  # where the other views expect a lost marker
         self._hint_failed = np.zeros(k, bool)  # reseeded on a hint last frame and still lost
+        self._off_blob = np.zeros(k, np.intp)  # frames each live estimate has sat on no blob of its colour
         self._blob_cache: dict[tuple, tuple[FloatArray, FloatArray]] = {}
         self._images: list[Image] = []  # this frame's, for blobs()
 
@@ -315,7 +318,8 @@ class Tracker:
         self._fix_duplicates(good)
         live = ~self.lost
         self.points[~live] = np.nan
-        self._refine(imgs)
+        self._refine(imgs)  # may drop a filter that has left its marker's colour
+        live = ~self.lost
         self.last[live] = self.points[live]
         self.confidence[:] = np.where(live, np.minimum(1.0, good / (CONFIDENT_FRACTION * self.n_particles)), 0.0)
         c = self.n_cameras
@@ -333,9 +337,20 @@ class Tracker:
         keep their filters' estimates (which :meth:`_fix_duplicates` found apart).
         """
         before = self.points.copy()
+        area = np.zeros(len(self.points))
+        usable = np.zeros(len(self.points), bool)
         for c, img in enumerate(imgs):
             sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
-            self.points[sl], _ = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl])
+            self.points[sl], area[sl] = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl])
+            usable[sl] = self._refiners[c].usable[self.marker_of[sl]]
+        # A filter whose estimate has sat on no blob of its colour for a while follows
+        # something else (the room under a changed light): it is lost, and recovery looks.
+        self._off_blob = np.where(~self.lost & usable & (area == 0), self._off_blob + 1, 0)
+        drifted = self._off_blob >= OFF_BLOB_FRAMES
+        if drifted.any():
+            self.lost |= drifted
+            self.points[drifted] = np.nan
+            self._off_blob[drifted] = 0
         a, b = self._twins
         if a.size:
             gap = self.points[a] - self.points[b]

@@ -250,3 +250,26 @@ def test_two_same_coloured_discs_that_touch_keep_their_own_estimates() -> None:
     for m, xy in spots.items():
         assert not state.lost[:, m].any()
         assert np.hypot(*(state.points[:, m] - xy).T).max() < 9.0, (m, state.points[:, m])  # the blob: 11.5 off
+
+
+def test_a_filter_on_something_not_quite_its_colour_is_dropped() -> None:
+    """The left glove gone, its filter kept on a disc whose hue is 20 off (close for eq. 2, not a glove)."""
+    scene = Scene(8)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=8)
+    tracker.start(scene.frame(0))
+    r, g, b = COLOURS["left_hand"]
+    h, s, v = cv2.cvtColor(np.uint8([[[b, g, r]]]), cv2.COLOR_BGR2HSV)[0, 0]
+    other = tuple(int(c) for c in cv2.cvtColor(np.uint8([[[(int(h) + 20) % 180, s, v]]]), cv2.COLOR_HSV2BGR)[0, 0])
+    lost_at = None
+    for i in range(1, 12):
+        frames = [scene.render(i, cam, hide=(5,)) for cam in range(2)]
+        for cam, img in enumerate(frames):
+            x, y = truth(i, cam)[5]
+            cv2.circle(img, (int(round((x - 0.5) * 16)), int(round((y - 0.5) * 16))), RADII[5] * 16, other, -1,
+                       lineType=cv2.LINE_AA, shift=4)
+        state = tracker.update(frames)
+        if state.lost[:, 5].all() and lost_at is None:
+            lost_at = i
+        others = [m for m in range(5)]
+        assert np.all(errors(state.points, i)[:, others] < 6.0)
+    assert lost_at is not None and lost_at <= 4, lost_at
