@@ -260,6 +260,7 @@ def wrong_views(
     previous: FloatArray,
     lengths: FloatArray,
     reject_px: float = REJECT_PX,
+    broken: npt.NDArray[np.bool_] | None = None,
 ) -> npt.NDArray[np.bool_]:
     """The views that disagree with the other camera, and with the body.
 
@@ -280,6 +281,10 @@ def wrong_views(
         previous : (6, 3) float, each marker's last 3D position (nan = unknown).
         lengths : (5,) float, the segment lengths (:data:`armcap.chains.SEGMENTS`).
         reject_px: the error above which the views disagree.
+        broken : (6,) bool, markers whose views meet but whose 3D position
+            breaks the body (:func:`armcap.chains.implausible`): the worse
+            view goes too, and the other with it when it alone misfits by
+            more than :data:`MISFIT` (both views on something else).
 
     Returns:
         (2, 6) bool, the views to drop.
@@ -291,7 +296,10 @@ def wrong_views(
     check_shape(previous, (points.shape[1], 3), "previous")
     wrong = np.zeros(points.shape[:2], bool)
     with np.errstate(invalid="ignore"):
-        bad = np.flatnonzero(error > reject_px)
+        off = error > reject_px
+    if broken is not None:
+        off |= broken & np.isfinite(points).all(axis=2).all(axis=0)
+    bad = np.flatnonzero(off)
     if not bad.size:
         return wrong
     current, _, _ = triangulate(params, points)
@@ -309,6 +317,8 @@ def wrong_views(
                 drift = np.linalg.norm(x - prev) if np.isfinite(prev).all() else 0.0
                 cost.append(float(misfit(m, x[None], current, lengths)[0]) + DRIFT_WEIGHT * drift)
             wrong[int(np.argmax(cost)), m] = True
+            if broken is not None and broken[m] and min(cost) > MISFIT:
+                wrong[:, m] = True
         elif np.isfinite(prev).all():
             miss = np.linalg.norm(points[:, m] - project_all(params, prev[None])[:, 0], axis=1)
             wrong[int(np.argmax(miss)), m] = True

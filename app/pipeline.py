@@ -168,9 +168,9 @@ class Pipeline:
 
         The views are checked against each other: same-coloured markers
         swapped in one camera are put back (:func:`find_swaps`), a view that
-        does not meet the other in 3D is dropped (:func:`wrong_views`), so are
-        both views of a marker whose position breaks its segment lengths
-        (:func:`armcap.chains.implausible`), a marker one camera sees is placed on its ray at its chain neighbour's
+        does not meet the other in 3D is dropped (:func:`wrong_views`), as is
+        the worse view (or both) of a marker whose position breaks its segment
+        lengths (:func:`armcap.chains.implausible`), a marker one camera sees is placed on its ray at its chain neighbour's
         distance (:mod:`armcap.chains`), and each lost filter is told where
         the 3D position puts its marker in its camera (:meth:`Tracker.hint`).
         """
@@ -201,21 +201,14 @@ class Pipeline:
                     arr[camera, [i, j]] = arr[camera, [j, i]]
             if swaps:
                 x, err, _ = triangulate(self.params, points)
-        wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths)
+        broken = implausible(x, self.lengths.lengths)
+        wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths, broken=broken)
         if wrong.any():
             for camera, marker in zip(*np.nonzero(wrong)):
                 self.tracker.mark_lost(int(camera), int(marker))
             state.points[wrong], state.confidence[wrong], state.lost[wrong] = np.nan, 0.0, True
             points[wrong] = np.nan
             x, err, _ = triangulate(self.params, points)
-        broken = implausible(x, self.lengths.lengths)
-        if broken.any():  # both views on something else: recovery looks again (locate, below)
-            for marker in np.flatnonzero(broken):
-                for camera in range(len(self.params)):
-                    self.tracker.mark_lost(camera, int(marker))
-            state.points[:, broken], state.confidence[:, broken], state.lost[:, broken] = np.nan, 0.0, True
-            points[:, broken] = np.nan
-            x[broken], err[broken] = np.nan, np.nan
         self.lengths.update(x[None], err[None])
         known = np.isfinite(x[:, 0])
         self._previous[known] = x[known]

@@ -156,3 +156,29 @@ def test_where_two_same_coloured_markers_line_up_the_view_is_the_nearer_ones():
     far[0, re] = np.nan
     far[0, ls] += 30.0  # the view is nowhere near the elbow's projection
     assert nearer_twins(p, far, body, [(re, ls)]) == []
+
+
+def test_views_that_meet_where_the_body_cannot_be_are_dropped():
+    """Both cameras follow the left elbow onto one object 120 units above it: the views meet, the arm breaks."""
+    from armcap.calibration.triangulate import triangulate
+    from armcap.chains import implausible
+    from armcap.identity import wrong_views
+
+    p = params()
+    body = POSE_TARGETS[0]  # T-pose
+    le = INDEX["left_elbow"]
+    moved = body.copy()
+    moved[le] += [0.0, 120.0, 0.0]
+    uv = project(body)
+    uv[:, le] = project(moved)[:, le]
+    x, err, _ = triangulate(p, uv)
+    assert err[le] < 1.0  # the two views agree
+    broken = implausible(x, NOMINAL)
+    assert broken.tolist() == [False, False, False, False, True, False]
+    wrong = wrong_views(p, uv, err, body, NOMINAL, broken=broken)
+    assert wrong[:, le].all() and wrong.sum() == 2  # neither view alone fits: both go
+    one = uv.copy()
+    one[1, le] = project(body)[1, le]  # camera 1 is right after all: only camera 0's view goes
+    x, err, _ = triangulate(p, one)
+    wrong = wrong_views(p, one, err, body, NOMINAL, broken=np.eye(6, dtype=bool)[le])
+    assert wrong[:, le].tolist() == [True, False]
