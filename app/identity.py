@@ -103,8 +103,9 @@ def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, in
     (:func:`armcap.chains.misfit`), plus :data:`REPROJ_WEIGHT` times its
     reprojection error, plus :data:`DRIFT_WEIGHT` times its distance from
     its last position. A labelling's cost is the mean over the pair; a
-    relabelling that moves a marker more than :data:`MAX_STEP` from its
-    last position costs infinity.
+    relabelling that moves a marker more than :data:`MAX_STEP` from its last
+    position costs infinity, except where both cameras see both markers and
+    the labels swap in both: the pair's points stay where they are.
 
     Returns:
         (4,) float, nan where a labelling leaves nothing to measure.
@@ -144,6 +145,15 @@ def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, in
         with np.errstate(invalid="ignore"):
             fit[:, n] = np.where(count > 0, total / count, np.nan)
         drift[:, n] = np.linalg.norm(x[:, n] - previous[m], axis=1)
+    # As tracked and swapped in both cameras, with all four views seen, the pair's two
+    # 3D points are the same, only their labels trade: how far the pair moved is the same for both (the nearer
+    # assignment to the last positions), and which labels are right is the body's to
+    # say. (Counted apart, a swap that has lasted past ``previous`` looks like a jump
+    # back and is never undone.)
+    trade = bool(np.isfinite(points[:, idx]).all())  # all four views seen: the same two points
+    if trade:
+        better = 3 if np.nansum(drift[3]) < np.nansum(drift[0]) else 0
+        drift[0] = drift[3] = drift[better]
     valid = np.isfinite(x).all(axis=2) & ~(np.isnan(fit) & np.isnan(drift))
     terms = np.where(valid, np.nan_to_num(fit) + REPROJ_WEIGHT * err + DRIFT_WEIGHT * np.nan_to_num(drift), np.nan)
     with np.errstate(invalid="ignore"), warnings.catch_warnings():
@@ -151,6 +161,7 @@ def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, in
         costs = np.nanmean(terms, axis=1)
         jump = (valid & (drift > MAX_STEP)).any(axis=1)  # no marker jumps that far in a frame
     jump[0] = False
+    jump[3] &= not trade
     costs[jump] = np.inf
     return costs
 

@@ -110,6 +110,10 @@ def test_a_pair_swapped_in_both_cameras_is_found_from_the_lengths():
     swapped[:, [RS, LE]] = swapped[:, [LE, RS]]
     assert find_swaps(p, f, swapped, body, [(RS, LE)]) == [(0, RS, LE), (1, RS, LE)]
     assert find_swaps(p, f, uv, body, [(RS, LE)]) == []
+    # A swap that has lasted: the last positions are the swapped ones, yet the labels go back.
+    lasted = body.copy()
+    lasted[[RS, LE]] = body[[LE, RS]]
+    assert find_swaps(p, f, swapped, lasted, [(RS, LE)]) == [(0, RS, LE), (1, RS, LE)]
 
 
 def test_a_marker_both_cameras_lost_is_found_among_its_colours_blobs():
