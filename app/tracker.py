@@ -79,8 +79,10 @@ WIDE_EVERY = 3
 PATIENT_AFTER = 5
 #: A blob is taken by another filter whose estimate is this close (plus the blob radius), px.
 OCCUPIED_MARGIN = 6.0
-#: Radius of the disc a lost filter is reseeded in round a hint from the other views, px.
+#: Radius of the disc a lost filter is reseeded in round a hint from the other views, px ...
 HINT_SPREAD = 12.0
+#: ... when no free blob of its colour lies within this half-width of the hint, px.
+HINT_SEARCH = 30
 #: A live estimate on no blob of its colour for this many frames in a row is lost.
 OFF_BLOB_FRAMES = 3
 #: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
@@ -427,11 +429,19 @@ class Tracker:
         hinted: list[int] = []
         for k in np.flatnonzero(self.lost):
             hint = self.hints[k]
-            if np.all(np.isfinite(hint)) and not self._hint_failed[k] and not self._claimed(k, hint, 0.0):
-                bank.reseed([k], hint[None], HINT_SPREAD)  # where the other views put it
-                reseeded.append(int(k))
-                hinted.append(int(k))
-                continue
+            if np.all(np.isfinite(hint)) and not self._hint_failed[k]:
+                # Where the other views put it: on the free blob nearest to that, else right there.
+                blob = self._free_blob(imgs[k // N_MARKERS], k, _box(hint, HINT_SEARCH), 1, near=hint)
+                if blob is not None:
+                    bank.reseed([k], blob[0][None], max(2.0, 0.8 * blob[1]))
+                elif not self._claimed(k, hint, 0.0):
+                    bank.reseed([k], hint[None], HINT_SPREAD)
+                else:
+                    blob = False
+                if blob is not False:
+                    reseeded.append(int(k))
+                    hinted.append(int(k))
+                    continue
             self._hint_failed[k] = False  # searched this frame: the next hint is tried again
             if self.lost_for[k] > PATIENT_AFTER and (self.frame + k) % 2:
                 continue  # long hidden: search every other frame
