@@ -3,12 +3,12 @@
 :class:`BundleProblem` packs the unknowns of one adjustment and gives its
 residuals and sparse Jacobian, for :func:`.bundle.bundle_adjust` to hand to
 scipy's ``least_squares``. Unknowns: the cameras' free parameters
-(:mod:`.camera`), the upper arm's and the forearm's length (the same on
-both sides; the shoulder width is the gauge), each shoulder marker's constant offset from its joint centre, and
+(:mod:`.camera`), the four free segment lengths (the shoulder width is the
+gauge), each shoulder marker's constant offset from its joint centre, and
 every marker position seen by two cameras. Residuals: each observation's
 reprojection error, each segment's length error in each frame, and weak
-priors (principal point near the image centre, small distortion, small
-offsets), weighted by this module's constants.
+priors (principal point near the image centre, small distortion, a webcam's
+focal length, small offsets), weighted by this module's constants.
 """
 
 from __future__ import annotations
@@ -42,15 +42,6 @@ OFFSET_SIGMA = 3.0
 #: The markers that have such an offset (right, left shoulder).
 OFFSET_MARKERS = (CHAINS[0][0], CHAINS[1][0])
 
-#: The length unknown of each of :data:`SEGMENTS` (-1: the gauge). Both arms share
-#: theirs: people's arms match to a percent or two, while an adjustment left to
-#: measure each arm on its own traded focal length for depth and came out with
-#: arms 10-35% apart (bench_accuracy, slow seeds 0-4, before this).
-LENGTH_UNKNOWN = np.array([-1, 0, 1, 0, 1], np.intp)
-#: Weight of a band's reprojection error against a glove's: what a camera sees of a
-#: band is the part the arm leaves visible, whose centre sits 1-3 px (sd) off the
-#: joint's, against under 1 px for a glove (simulator, slow seed 0, true cameras).
-BAND_WEIGHT = 0.4
 #: Pixels of reprojection error worth one body unit of segment-length error.
 LENGTH_WEIGHT = 5.0
 #: Prior sigma of the principal point's offset from the image centre, fraction of the width:
@@ -65,16 +56,15 @@ RADIAL_SIGMA = 0.05
 #: Prior on the focal length, as a fraction of the image width: webcams' horizontal
 #: fields of view lie within about 55-80 degrees (focal 0.6-0.95 widths). Arm
 #: motion a metre and a half away is nearly weak perspective, where a longer focal
-#: length and a farther camera look alike; the focal lengths came out 0.46-0.97 of
-#: the true ones without it (bench_accuracy, slow seeds 0-4), 0.80-1.01 with it
-#: and :data:`BAND_WEIGHT`.
+#: length and a farther camera look alike (bench_accuracy and bench_calibration,
+#: slow seeds 1, 2 and p8j5 seed 1: direction median 3.1-3.2 -> 2.8-3.1 deg).
 FOCAL_PRIOR, FOCAL_SIGMA = 0.75, 0.12
 
 
 class BundleProblem:
     """The packed unknowns, residuals and sparse Jacobian of one adjustment.
 
-    Unknowns: the cameras' free parameters, the two arm lengths (shared by both arms),
+    Unknowns: the cameras' free parameters, the four free segment lengths,
     the shoulder markers' offsets, then every kept marker position ``(m, 3)``
     (those seen by two cameras, triangulated to start from). Residuals: each
     observation's reprojection error (2 per observation, pixels), each
@@ -124,9 +114,6 @@ class BundleProblem:
         self.obs_cam = c_idx
         self.obs_pt = pid[f_idx, m_idx]
         self.obs_uv = image[f_idx, c_idx, m_idx]
-        hand = np.isin(m_idx, [h for _, _, h in CHAINS])
-        self.obs_w = np.where(hand, 1.0, BAND_WEIGHT)  # (N,)
-        self.row_w = None
         self.by_cam = [np.flatnonzero(c_idx == k) for k in range(self.c)]
         a_ids, b_ids, s_ids = [], [], []
         for s, (a, b) in enumerate(SEGMENTS):
@@ -142,7 +129,7 @@ class BundleProblem:
         self.n_cam_free = int(self.free.sum())
         self.col_of = np.full((self.c, N_PARAMS), -1, np.intp)
         self.col_of[self.free] = np.arange(self.n_cam_free)
-        self.o0 = self.n_cam_free + int(LENGTH_UNKNOWN.max()) + 1  # first offset column
+        self.o0 = self.n_cam_free + len(SEGMENTS) - 1  # first offset column
         self.p0 = self.o0 + 3 * len(OFFSET_MARKERS)  # first point column
         self.n_obs = len(self.obs_cam)
         self.n_len = len(self.len_a)
@@ -160,17 +147,15 @@ class BundleProblem:
         return out * (self.shoulder_width / out[0])  # in the gauge's scale
 
     def pack(self, lengths: FloatArray) -> FloatArray:
-        """The unknowns at the start: the cameras as given, ``lengths`` (5,) (each arm's pair
-        averaged), no offsets, the starting points."""
+        """The unknowns at the start: the cameras as given, ``lengths`` (5,), no offsets, the starting points."""
         offsets = np.zeros(3 * len(OFFSET_MARKERS))
-        shared = [np.mean(lengths[LENGTH_UNKNOWN == u]) for u in range(int(LENGTH_UNKNOWN.max()) + 1)]
-        return np.concatenate([self.vectors[self.free], shared, offsets, self.x_points.ravel()])
+        return np.concatenate([self.vectors[self.free], lengths[1:], offsets, self.x_points.ravel()])
 
     def unpack(self, x: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The packed cameras ``(c, 11)``, the lengths ``(5,)`` and the points ``(m, 3)`` of unknowns ``x``."""
         vec = self.vectors.copy()
         vec[self.free] = x[:self.n_cam_free]
-        lengths = np.concatenate([[self.shoulder_width], x[self.n_cam_free:self.o0]])[LENGTH_UNKNOWN + 1]
+        lengths = np.concatenate([[self.shoulder_width], x[self.n_cam_free:self.o0]])
         return vec, lengths, x[self.p0:].reshape(-1, 3)
 
     def offsets(self, x: FloatArray) -> FloatArray:
@@ -191,7 +176,7 @@ class BundleProblem:
     def residuals(self, x: FloatArray) -> FloatArray:
         """(n_rows,) float: the weighted residuals at ``x`` (1e4 where one is not finite)."""
         vec, lengths, pts = self.unpack(x)
-        r_img = ((self.project(vec, pts) - self.obs_uv) * self.obs_w[:, None]).ravel()
+        r_img = (self.project(vec, pts) - self.obs_uv).ravel()
         d = np.linalg.norm(self._segment_vectors(x, pts), axis=1)
         r_len = LENGTH_WEIGHT * (d - lengths[self.len_s])
         k = self.prior_cams
@@ -260,7 +245,7 @@ class BundleProblem:
                 vals.append(sign * LENGTH_WEIGHT * unit[has, d])
         free_len = self.len_s > 0
         rows.append(lrows[free_len])
-        cols.append(self.n_cam_free + LENGTH_UNKNOWN[self.len_s[free_len]])
+        cols.append(self.n_cam_free + self.len_s[free_len] - 1)
         vals.append(np.full(free_len.sum(), -LENGTH_WEIGHT))
         # Priors.
         r0 = base + self.n_len
@@ -285,7 +270,4 @@ class BundleProblem:
                 vals.append(np.array([1.0 / (self.widths[k] * FOCAL_PRIOR * FOCAL_SIGMA)]))
         r, c, v = np.concatenate(rows), np.concatenate(cols), np.concatenate(vals)
         v = np.where(np.isfinite(v), v, 0.0)
-        w = np.ones(self.n_rows)
-        w[:2 * self.n_obs] = np.repeat(self.obs_w, 2)
-        v = v * w[r]
         return csr_matrix((v, (r, c)), shape=(self.n_rows, self.n_cols))

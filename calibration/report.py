@@ -116,6 +116,12 @@ def advise(report: CalibrationReport) -> list[str]:
     if report.frames < FEW_FRAMES:
         tips.append(f"advice: only {report.frames} frames of free motion were usable; move both arms through "
                     "the whole space in front of you for 10-20 seconds")
+    lengths = report.lengths
+    sides = [(lengths.get("right upper arm"), lengths.get("left upper arm")),
+             (lengths.get("right forearm"), lengths.get("left forearm"))]
+    if any(a and b and abs(a - b) > 0.1 * (a + b) / 2 for a, b in sides):
+        tips.append("advice: the left and right arms measure differently by over 10%; check that each band "
+                    "sits on its joint and calibrate again")
     arms = [v for k, v in report.lengths.items() if k != "shoulders" and v]
     if any(abs(v - NOMINAL_ARM) > ARM_TOLERANCE * NOMINAL_ARM for v in arms):
         tips.append(f"advice: the arms measure {', '.join(f'{v:.0f}' for v in arms)} against shoulders of 100 "

@@ -40,13 +40,13 @@ def test_exact_projections_give_back_the_cameras() -> None:
     cams, points, session = _truth()
     image = _images(cams, points)
     result = bundle_adjust(_perturbed(cams), image, [SIZE, SIZE])
-    # Arm motion this far away hardly tells focal length from distance, so the weak
-    # priors (focal, distortion) move even an exact solution a little along that line.
+    # Arm motion this far away hardly tells focal length from distance or distortion,
+    # so the weak priors move even an exact solution a little along that line.
     for got, want in zip(result.cameras, cams):
-        assert got.f == pytest.approx(want.f, rel=0.025)
+        assert got.f == pytest.approx(want.f, rel=0.01)
         assert got.k1 == pytest.approx(want.k1, abs=0.015)
-    assert np.allclose(result.cameras[1].centre, cams[1].centre, atol=3.0)  # body units (~4 mm each)
-    assert result.rms().max() < 0.1  # the priors cost an exact fit a few hundredths of a pixel
+    assert np.allclose(result.cameras[1].centre, cams[1].centre, atol=2.0)  # body units (~4 mm each)
+    assert result.rms().max() < 0.05
     assert np.isfinite(result.points).all()
 
 
@@ -67,7 +67,7 @@ def test_mistracked_observations_are_dropped() -> None:
     image[::7, 1, 5] += 60.0  # a glove tracked onto something else in every 7th frame
     result = bundle_adjust(_perturbed(cams), image, [SIZE, SIZE])
     assert not result.used[::7, 1, 5].any()
-    assert result.cameras[1].f == pytest.approx(cams[1].f, rel=0.025)
+    assert result.cameras[1].f == pytest.approx(cams[1].f, rel=0.01)
 
 
 def test_frames_are_selected_and_thinned() -> None:

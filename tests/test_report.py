@@ -50,7 +50,7 @@ def test_advice_names_what_to_do() -> None:
                               "left upper arm": 75.0, "left forearm": 73.0},
                      pose_angles=[[150.0, 178.0], [176.0, 179.0], [175.0, 178.0], [92.0, 89.0]])
     text = " ".join(advise(report))
-    for words in ("even light", "more slowly", "only 40 frames", "the arms measure 55, 72, 75, 73", "pose 1"):
+    for words in ("even light", "more slowly", "only 40 frames", "measure differently", "the arms measure 55, 72, 75, 73", "pose 1"):
         assert words in text
 
 
