@@ -1,22 +1,20 @@
-"""Each arm's three markers fitted together: a chain of two rigid segments.
+"""Each arm's three markers fitted together: a chain of two near-rigid segments.
 
 Triangulating markers one by one (eqs. 11-13) lets each take its own error,
 and a band's error is large: what a camera sees of an elbow band is the part
 the bent arm leaves visible, whose centre can sit a few pixels off the
 joint's, and the two cameras see different parts. The arm's structure
 removes much of it: shoulder to elbow and elbow to hand keep their lengths
-(:class:`armcap.chains.SegmentLengths` measures them), so an arm has seven
-unknowns, not nine::
-
-    S,   E = S + L1 u,   H = E + L2 v      (|u| = |v| = 1)
-
-fitted to every view of its three markers by Gauss-Newton on the
-reprojection errors (the DLT of eqs. 6-7), each weighted by how well its kind
-of marker is measured (:data:`SIGMA`: a glove's centre far better than a
-band's) and Huber-weighted against a view on the wrong spot. ``u`` and ``v``
-move in the plane orthogonal to their last value, so no direction is
-singular (arms hanging straight down included). The triangulated positions
-start the fit; an arm with a marker that no camera sees is left as it is.
+(:class:`armcap.chains.SegmentLengths` measures them). Each arm's shoulder,
+elbow and hand are fitted by Gauss-Newton to every view of them (the DLT of
+eqs. 6-7), each view weighted by how well its kind of marker is measured
+(:data:`SIGMA`: a glove's centre far better than a band's) and
+Huber-weighted against a view on the wrong spot, together with the two
+lengths as soft constraints (:data:`LENGTH_SIGMA`). Soft, because a length
+measured a percent long would force a straight arm to bend: at 145 units
+from shoulder to hand, 1.5 units too much in the forearm is a 17 degree bend.
+The triangulated positions start the fit; an arm with a marker that no
+camera sees is left as it is.
 
 Pure numpy, vectorised over frames and arms.
 """
@@ -29,11 +27,13 @@ import numpy.typing as npt
 from .markers import CHAINS
 from .types import FloatArray, check_shape
 
-__all__ = ["SIGMA", "fit_chains"]
+__all__ = ["LENGTH_SIGMA", "SIGMA", "fit_chains"]
 
 #: Image noise of each kind of marker, px, in chain order (shoulder band, elbow band, glove).
 SIGMA: FloatArray = np.array([1.5, 1.5, 1.0])
 SIGMA.setflags(write=False)
+#: How far (body units) a segment may be from its measured length, one sigma.
+LENGTH_SIGMA = 3.0
 #: Residuals beyond this many sigmas are Huber-weighted down.
 HUBER = 3.0
 #: Gauss-Newton iterations.
@@ -42,21 +42,9 @@ ITERATIONS = 4
 DAMPING = 1e-3
 
 
-def _tangents(d: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Two unit vectors orthogonal to each unit vector of ``d`` (..., 3) and to each other."""
-    helper = np.where((np.abs(d[..., 0]) < 0.9)[..., None], np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]))
-    e1 = np.cross(d, helper)
-    e1 /= np.linalg.norm(e1, axis=-1, keepdims=True)
-    return e1, np.cross(d, e1)
-
-
-def _unit(v: FloatArray) -> FloatArray:
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
 def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayLike,
                lengths: npt.ArrayLike, sigma: npt.ArrayLike = SIGMA) -> FloatArray:
-    """Fit both arms of every frame as rigid two-segment chains.
+    """Fit both arms of every frame as near-rigid two-segment chains.
 
     Args:
         params : (c, 11) float, each camera's DLT (of undistorted pixels).
@@ -94,49 +82,49 @@ def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayL
     ok = np.isfinite(pts).all(axis=(1, 2)) & views.any(axis=2).all(axis=1) & (views.sum(axis=(1, 2)) >= 4)
     if not ok.any():
         return x
-    pts, obs, length = pts[ok], obs[ok], length[ok]
-    seen = np.isfinite(obs).all(axis=3)  # (a, 3, c)
+    joints, obs, length = pts[ok].copy(), obs[ok], length[ok]
+    seen = views[ok]
     obs = np.where(seen[..., None], obs, 0.0)
-    s = pts[:, 0].copy()
-    u, v = _unit(pts[:, 1] - pts[:, 0]), _unit(pts[:, 2] - pts[:, 1])
-    rows_a, rows_r, offset = p[:, [0, 1, 2]], p[:, [4, 5, 6]], p[:, [3, 7]]  # (c, 3), (c, 3), (c, 2)
-    depth = p[:, 8:11]  # (c, 3)
-    k = len(s)
+    rows = np.stack([p[:, [0, 1, 2]], p[:, [4, 5, 6]]], axis=1)  # (c, 2, 3)
+    offset, depth = p[:, [3, 7]], p[:, 8:11]  # (c, 2), (c, 3)
+    weight = np.where(seen, 1.0, 0.0)[..., None] * w_sigma[None, :, None, None]  # (k, 3, c, 1)
+    k = len(joints)
+    ends = ((1, 0), (2, 1))  # the segments: elbow - shoulder, hand - elbow
     for _ in range(ITERATIONS):
-        e1, e2 = _tangents(u)
-        f1, f2 = _tangents(v)
-        joints = np.stack([s, s + length[:, :1] * u, s + length[:, :1] * u + length[:, 1:] * v], axis=1)  # (k, 3, 3)
         wz = joints @ depth.T + 1.0  # (k, 3, c)
-        num = np.stack([joints @ rows_a.T, joints @ rows_r.T], axis=-1) + offset  # (k, 3, c, 2)
-        proj = num / wz[..., None]
+        proj = (np.einsum("kmj,cij->kmci", joints, rows) + offset) / wz[..., None]  # (k, 3, c, 2)
         # d proj / d joint: (row - proj * depth) / w  -> (k, 3, c, 2, 3)
-        rows = np.stack([rows_a, rows_r], axis=1)  # (c, 2, 3)
         dproj = (rows[None, None] - proj[..., None] * depth[None, None, :, None, :]) / wz[..., None, None]
-        weight = np.where(seen, 1.0, 0.0)[..., None] * w_sigma[None, :, None, None]  # (k, 3, c, 1)
         r = (proj - obs) * weight
-        big = np.abs(r) > HUBER
-        huber = np.where(big, HUBER / np.maximum(np.abs(r), 1e-12), 1.0)
+        huber = np.where(np.abs(r) > HUBER, HUBER / np.maximum(np.abs(r), 1e-12), 1.0)
         sw = np.sqrt(huber)
         r = r * sw
-        jac_joint = dproj * (weight * sw)[..., None]  # (k, 3, c, 2, 3)
-        # joint -> parameter (dS 3, da1 db1 2, da2 db2 2): (k, 3, 3, 7)
-        dj = np.zeros((k, 3, 3, 7))
-        dj[:, :, :, :3] = np.eye(3)
-        t1 = np.stack([e1, e2], axis=-1) * length[:, :1, None]  # (k, 3, 2)
-        t2 = np.stack([f1, f2], axis=-1) * length[:, 1:, None]
-        dj[:, 1:, :, 3:5] = t1[:, None]
-        dj[:, 2, :, 5:7] = t2
-        jac = np.einsum("kmcij,kmjp->kmcip", jac_joint, dj).reshape(k, -1, 7)
-        res = r.reshape(k, -1)
-        normal = np.einsum("kri,krj->kij", jac, jac)
-        grad = np.einsum("kri,kr->ki", jac, res)
-        normal += DAMPING * np.einsum("kii->ki", normal)[..., None] * np.eye(7) + 1e-9 * np.eye(7)
-        step = -np.linalg.solve(normal, grad[..., None])[..., 0]
-        s = s + step[:, :3]
-        u = _unit(u + e1 * step[:, 3:4] + e2 * step[:, 4:5])
-        v = _unit(v + f1 * step[:, 5:6] + f2 * step[:, 6:7])
-    fitted = np.stack([s, s + length[:, :1] * u, s + length[:, :1] * u + length[:, 1:] * v], axis=1)
+        jr = dproj * (weight * sw)[..., None]  # (k, 3, c, 2, 3): each residual moves one joint
+        # Normal equations over the 9 unknowns (3 joints x 3), reprojection first.
+        normal = np.zeros((k, 3, 3, 3, 3))
+        grad = np.zeros((k, 3, 3))
+        jj = np.einsum("kmcia,kmcib->kmab", jr, jr)
+        for m in range(3):
+            normal[:, m, :, m, :] += jj[:, m]
+        grad += np.einsum("kmcia,kmci->kma", jr, r)
+        for s_i, (a_, b_) in enumerate(ends):
+            d = joints[:, a_] - joints[:, b_]
+            dist = np.linalg.norm(d, axis=1, keepdims=True)
+            u = d / np.maximum(dist, 1e-9)
+            rl = (dist[:, 0] - length[:, s_i]) / LENGTH_SIGMA  # (k,)
+            g = u / LENGTH_SIGMA  # d rl / d joint a; minus for joint b
+            outer = np.einsum("ka,kb->kab", g, g)
+            normal[:, a_, :, a_, :] += outer
+            normal[:, b_, :, b_, :] += outer
+            normal[:, a_, :, b_, :] -= outer
+            normal[:, b_, :, a_, :] -= outer
+            grad[:, a_] += g * rl[:, None]
+            grad[:, b_] -= g * rl[:, None]
+        normal = normal.reshape(k, 9, 9)
+        normal += DAMPING * np.einsum("kii->ki", normal)[..., None] * np.eye(9) + 1e-9 * np.eye(9)
+        step = -np.linalg.solve(normal, grad.reshape(k, 9, 1))[..., 0]
+        joints = joints + step.reshape(k, 3, 3)
     out = x[:, chains].reshape(n * len(CHAINS), 3, 3)
-    out[ok] = fitted
+    out[ok] = joints
     x[:, chains] = out.reshape(n, len(CHAINS), 3, 3)
     return x

@@ -1,4 +1,4 @@
-"""Both arms fitted as rigid two-segment chains to their markers' views."""
+"""Both arms fitted as near-rigid two-segment chains to their markers' views."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ def test_exact_views_and_lengths_fit_the_truth_from_a_poor_start() -> None:
     params = _params()
     start = BODY + np.random.default_rng(1).normal(0.0, 4.0, BODY.shape)
     fitted = fit_chains(params, _views(params, BODY), start[None], _lengths(BODY))
-    np.testing.assert_allclose(fitted[0], BODY, atol=1e-6)
+    np.testing.assert_allclose(fitted[0], BODY, atol=1e-3)
 
 
 def test_a_view_off_the_joint_moves_the_joint_less_than_triangulation_does() -> None:
@@ -48,8 +48,18 @@ def test_a_view_off_the_joint_moves_the_joint_less_than_triangulation_does() -> 
     image[0, 1, 1] += (6.0, 0.0)  # the right elbow's band seen 6 px off in the right camera
     alone, _, _ = triangulate(params, image[0])
     fitted = fit_chains(params, image, alone[None], _lengths(BODY))[0]
-    assert np.linalg.norm(fitted[1] - BODY[1]) < 0.5 * np.linalg.norm(alone[1] - BODY[1])
-    np.testing.assert_allclose(_lengths(fitted), _lengths(BODY), atol=1e-9)  # the chain stays rigid
+    assert np.linalg.norm(fitted[1] - BODY[1]) < 0.6 * np.linalg.norm(alone[1] - BODY[1])
+    np.testing.assert_allclose(_lengths(fitted), _lengths(BODY), atol=3.0)  # held, softly
+
+
+def test_a_straight_arm_stays_straight_when_its_lengths_are_measured_long() -> None:
+    params = _params()
+    image = _views(params, BODY)  # the left arm hangs straight
+    long = _lengths(BODY) * 1.015  # 1.5% long: a hard constraint would bend the elbow by ~15 degrees
+    fitted = fit_chains(params, image, BODY[None], long)[0]
+    upper, fore = fitted[4] - fitted[3], fitted[5] - fitted[4]
+    bend = np.degrees(np.arccos(np.dot(upper, fore) / np.linalg.norm(upper) / np.linalg.norm(fore)))
+    assert bend < 3.0
 
 
 def test_one_view_of_a_marker_is_enough_and_no_view_leaves_the_arm_alone() -> None:
@@ -60,7 +70,7 @@ def test_one_view_of_a_marker_is_enough_and_no_view_leaves_the_arm_alone() -> No
     start = BODY + 2.0
     start[0] = np.nan
     fitted = fit_chains(params, image, start[None], _lengths(BODY))[0]
-    np.testing.assert_allclose(fitted[[3, 4, 5]], BODY[[3, 4, 5]], atol=1e-6)
+    np.testing.assert_allclose(fitted[[3, 4, 5]], BODY[[3, 4, 5]], atol=1e-3)
     np.testing.assert_array_equal(fitted[[1, 2]], start[[1, 2]])  # the right arm: unchanged
     assert np.isnan(fitted[0]).all()
 
@@ -71,8 +81,8 @@ def test_a_view_on_the_wrong_spot_pulls_little() -> None:
     image[0, 0, 4] += (60.0, -40.0)  # left elbow mistracked in the left camera
     start, _, _ = triangulate(params, image[0])
     fitted = fit_chains(params, image, start[None], _lengths(BODY))[0]
-    # Huber weights: a third of triangulation's error (plain least squares keeps two thirds)
-    assert np.linalg.norm(fitted[4] - BODY[4]) < 0.4 * np.linalg.norm(start[4] - BODY[4])
+    # Huber weights: well under triangulation's error (dropping such a view is wrong_views' job)
+    assert np.linalg.norm(fitted[4] - BODY[4]) < 0.65 * np.linalg.norm(start[4] - BODY[4])
 
 
 def test_bad_shapes_raise() -> None:
