@@ -8,13 +8,13 @@ removes much of it: shoulder to elbow and elbow to hand keep their lengths
 (:class:`armcap.chains.SegmentLengths` measures them). Each arm's shoulder,
 elbow and hand are fitted by Gauss-Newton to every view of them (the DLT of
 eqs. 6-7), each view weighted by how well its kind of marker is measured
-(:data:`SIGMA`: a glove's centre far better than a band's) and
-Huber-weighted against a view on the wrong spot, together with the two
+(:data:`SIGMA`: a glove's centre far better than a band's), together with the two
 lengths as soft constraints (:data:`LENGTH_SIGMA`). Soft, because a length
 measured a percent long would force a straight arm to bend: at 145 units
 from shoulder to hand, 1.5 units too much in the forearm is a 17 degree bend.
 The triangulated positions start the fit; an arm with a marker that no
-camera sees is left as it is.
+camera sees is left as it is. Views on the wrong spot are not this module's
+business: :func:`armcap.identity.wrong_views` has dropped them before.
 
 Pure numpy, vectorised over frames and arms.
 """
@@ -34,8 +34,6 @@ SIGMA: FloatArray = np.array([1.5, 1.5, 1.0])
 SIGMA.setflags(write=False)
 #: How far (body units) a segment may be from its measured length, one sigma.
 LENGTH_SIGMA = 3.0
-#: Residuals beyond this many sigmas are Huber-weighted down.
-HUBER = 3.0
 #: Gauss-Newton iterations.
 ITERATIONS = 4
 #: Levenberg damping, relative to the normal matrix's diagonal.
@@ -96,10 +94,7 @@ def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayL
         # d proj / d joint: (row - proj * depth) / w  -> (k, 3, c, 2, 3)
         dproj = (rows[None, None] - proj[..., None] * depth[None, None, :, None, :]) / wz[..., None, None]
         r = (proj - obs) * weight
-        huber = np.where(np.abs(r) > HUBER, HUBER / np.maximum(np.abs(r), 1e-12), 1.0)
-        sw = np.sqrt(huber)
-        r = r * sw
-        jr = dproj * (weight * sw)[..., None]  # (k, 3, c, 2, 3): each residual moves one joint
+        jr = dproj * weight[..., None]  # (k, 3, c, 2, 3): each residual moves one joint
         # Normal equations over the 9 unknowns (3 joints x 3), reprojection first.
         normal = np.zeros((k, 3, 3, 3, 3))
         grad = np.zeros((k, 3, 3))
