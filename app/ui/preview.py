@@ -1,6 +1,6 @@
 """The preview window: both camera views with the tracking, the avatar, fps and latency.
 
-It only draws: a QTimer polls the engine's newest snapshot (~60 Hz) and
+It only draws: a QTimer polls the engine's newest snapshot (every 5 ms) and
 redraws when it changed. :attr:`PreviewWindow.shown_fps` is how many new
 frames per second it actually drew.
 """
@@ -20,7 +20,7 @@ from .avatar_view import AvatarView
 from .views import CameraView
 
 #: Milliseconds between two polls of the engine.
-POLL_MS = 15
+POLL_MS = 5
 
 
 def stats_line(stats: EngineStats, shown_fps: float | None = None) -> str:
