@@ -34,9 +34,6 @@ POSE_OFF_DEG = 12.0
 SEGMENT_RANGE = (0.45, 1.1)
 #: A new calibration whose worse camera's RMS exceeds the previous one's by this factor (and 0.5 px) is refused.
 WORSE_FACTOR = 1.5
-#: Nominal upper arm and forearm (shoulder width 100, interface page), and how far a
-#: measured one may be off it before the advice says so: people differ by under 10%.
-NOMINAL_ARM, ARM_TOLERANCE = 75.0, 0.15
 
 
 @dataclass
@@ -122,11 +119,6 @@ def advise(report: CalibrationReport) -> list[str]:
     if any(a and b and abs(a - b) > 0.1 * (a + b) / 2 for a, b in sides):
         tips.append("advice: the left and right arms measure differently by over 10%; check that each band "
                     "sits on its joint and calibrate again")
-    arms = [v for k, v in report.lengths.items() if k != "shoulders" and v]
-    if any(abs(v - NOMINAL_ARM) > ARM_TOLERANCE * NOMINAL_ARM for v in arms):
-        tips.append(f"advice: the arms measure {', '.join(f'{v:.0f}' for v in arms)} against shoulders of 100 "
-                    f"(people measure about {NOMINAL_ARM:.0f}); check that each band sits on its joint and "
-                    "calibrate again")
     for k, (angles, want) in enumerate(zip(report.pose_angles, POSE_ANGLES)):
         off = [abs(a - want) for a in angles if np.isfinite(a)]
         if off and max(off) > POSE_OFF_DEG:

@@ -46,11 +46,11 @@ def test_good_calibration_passes_and_says_so() -> None:
 
 def test_advice_names_what_to_do() -> None:
     report = _report(rms_px=[4.0, 0.9], outliers=[0.3, 0.0], frames=40,
-                     lengths={"shoulders": 100.0, "right upper arm": 55.0, "right forearm": 72.0,
+                     lengths={"shoulders": 100.0, "right upper arm": 60.0, "right forearm": 72.0,
                               "left upper arm": 75.0, "left forearm": 73.0},
                      pose_angles=[[150.0, 178.0], [176.0, 179.0], [175.0, 178.0], [92.0, 89.0]])
     text = " ".join(advise(report))
-    for words in ("even light", "more slowly", "only 40 frames", "measure differently", "the arms measure 55, 72, 75, 73", "pose 1"):
+    for words in ("even light", "more slowly", "only 40 frames", "measure differently", "pose 1"):
         assert words in text
 
 
