@@ -34,11 +34,14 @@ from scipy.optimize import least_squares
 from armcap.markers import MARKERS
 from armcap.types import FloatArray, check_shape
 
-from .bundle_problem import (LENGTH_WEIGHT, NOMINAL_LENGTHS, OFFSET_MARKERS, OFFSET_SIGMA, PRINCIPAL_SIGMA,
-                             RADIAL_SIGMA, SEGMENT_NAMES, SEGMENTS, BundleProblem)
+from .bundle_problem import (FOCAL_PRIOR, LENGTH_WEIGHT, NOMINAL_LENGTHS, OFFSET_MARKERS, OFFSET_SIGMA,
+                             PRINCIPAL_SIGMA, RADIAL_SIGMA, SEGMENT_NAMES, SEGMENTS, BundleProblem)
 from .camera import Camera, project_vectors
 from .dlt import CalibrationError
 
+#: Focal lengths (fractions of the image width) outside which a camera's field of view is no
+#: webcam's: horizontal fields of view of 90 down to 45 degrees.
+FOCAL_RANGE = (0.5, 1.2)
 #: Robust loss scale, pixels: residuals beyond it count less than squared.
 F_SCALE_PX = 3.0
 #: After the first solve, observations missing by more than this (px) are dropped and it is solved again.
@@ -113,6 +116,13 @@ def bundle_adjust(
 ) -> BundleResult:
     """Adjust cameras, points and segment lengths to the tracked markers (module docstring).
 
+    Arm motion a metre and a half away hardly tells a focal length from a
+    distance, and the bands' offsets from their joints can pull the
+    adjustment to a field of view no webcam has (:data:`FOCAL_RANGE`). Such
+    a camera is adjusted again with its focal length held at
+    :data:`.bundle_problem.FOCAL_PRIOR` (the camera moved along its view to
+    keep the image's scale), which is what is returned.
+
     Args:
         cameras: the starting cameras (e.g. from the poses), c >= 2.
         image : (n, c, 6, 2) float, tracked pixels of the frames to use, nan = unseen.
@@ -133,6 +143,42 @@ def bundle_adjust(
         ValueError: on bad shapes.
         CalibrationError: when too little is seen to adjust anything.
     """
+    options = dict(free_intrinsics=free_intrinsics, radial=radial, shoulder_width=shoulder_width,
+                   f_scale=f_scale, outlier_px=outlier_px, max_nfev=max_nfev)
+    start = time.perf_counter()
+    result = _adjust(cameras, image, sizes, **options)
+    free = [True] * len(cameras) if free_intrinsics is None else list(free_intrinsics)
+    odd = [ok and not FOCAL_RANGE[0] <= cam.f / float(size[0]) <= FOCAL_RANGE[1]
+           for cam, size, ok in zip(result.cameras, sizes, free)]
+    if any(odd):
+        held = []
+        for cam, size, bad in zip(result.cameras, sizes, odd):
+            f0 = FOCAL_PRIOR * float(size[0])
+            held.append(Camera(f0, cam.cx, cam.cy, cam.k1, cam.k2, cam.R, -cam.R @ (cam.centre * (f0 / cam.f)))
+                        if bad else cam)
+        result = _adjust(held, image, sizes, hold_focal=odd, **options)
+    result.seconds = time.perf_counter() - start
+    return result
+
+
+def _adjust(
+    cameras: Sequence[Camera],
+    image: npt.ArrayLike,
+    sizes: Sequence[Sequence[int]],
+    *,
+    free_intrinsics: Sequence[bool] | None = None,
+    radial: int = 1,
+    shoulder_width: float = 100.0,
+    f_scale: float = F_SCALE_PX,
+    outlier_px: float = OUTLIER_PX,
+    max_nfev: int = 100,
+    hold_focal: Sequence[bool] | None = None,
+) -> BundleResult:
+    """One adjustment from the given cameras (:func:`bundle_adjust` has the arguments).
+
+    Args:
+        hold_focal: per camera, whether its focal length is held as given.
+    """
     im = np.asarray(image, dtype=np.float64)
     c = len(cameras)
     check_shape(im, (None, c, len(MARKERS), 2), "image")
@@ -146,7 +192,7 @@ def bundle_adjust(
     cams = list(cameras)
     nfev = 0
     for round_ in range(2):
-        prob = BundleProblem(cams, work, sizes, free, radial, shoulder_width)
+        prob = BundleProblem(cams, work, sizes, free, radial, shoulder_width, hold_focal)
         n_len = int((prob.len_s > 0).sum())
         if prob.n_points < MIN_POINTS or n_len < MIN_POINTS:
             raise CalibrationError(

@@ -78,10 +78,12 @@ class BundleProblem:
         free_intrinsics: per camera, whether f, cx, cy, k1, k2 are unknowns.
         radial: radial terms that are unknowns, 0, 1 or 2.
         shoulder_width: the gauge's shoulder width.
+        hold_focal: per camera, whether its focal length is held as given.
     """
 
     def __init__(self, cameras: Sequence[Camera], image: FloatArray, sizes: Sequence[Sequence[int]],
-                 free_intrinsics: Sequence[bool], radial: int, shoulder_width: float) -> None:
+                 free_intrinsics: Sequence[bool], radial: int, shoulder_width: float,
+                 hold_focal: Sequence[bool] | None = None) -> None:
         self.c = len(cameras)
         self.vectors = np.stack([cam.vector() for cam in cameras])  # (c, 11)
         self.free = np.ones((self.c, N_PARAMS), bool)
@@ -93,6 +95,8 @@ class BundleProblem:
                 self.free[k, 10] = False
                 if radial < 1:
                     self.free[k, 9] = False
+            if hold_focal is not None and hold_focal[k]:
+                self.free[k, 6] = False
         self.centres = np.array([[w / 2.0, h / 2.0] for w, h in sizes])
         self.widths = np.array([float(w) for w, _ in sizes])
         self.prior_cams = np.array([k for k in range(self.c) if self.free[k, 6:].any()], np.intp)

@@ -81,3 +81,16 @@ def test_too_little_motion_is_refused() -> None:
     cams, points, _ = _truth(frames=5)
     with pytest.raises(CalibrationError, match="too little free motion"):
         bundle_adjust(cams, _images(cams, points), [SIZE, SIZE])
+
+
+def test_a_field_of_view_no_webcam_has_is_adjusted_again_with_the_focal_length_held() -> None:
+    from armcap.calibration.bundle import FOCAL_RANGE
+    from armcap.calibration.bundle_problem import FOCAL_PRIOR
+
+    cams, points, _ = _truth()
+    wide = [Camera(0.4 * SIZE[0], c.cx, c.cy, c.k1, 0.0, c.R, -c.R @ (c.centre * 0.4 * SIZE[0] / c.f)) for c in cams]
+    assert wide[0].f / SIZE[0] < FOCAL_RANGE[0]  # a 100-degree view
+    result = bundle_adjust(wide, _images(wide, points), [SIZE, SIZE])
+    for cam in result.cameras:
+        assert cam.f == pytest.approx(FOCAL_PRIOR * SIZE[0])
+    assert result.rms().max() < 3.0  # the rest of each camera still fits
