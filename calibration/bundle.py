@@ -113,6 +113,7 @@ def bundle_adjust(
     f_scale: float = F_SCALE_PX,
     outlier_px: float = OUTLIER_PX,
     max_nfev: int = 100,
+    hold_focal: Sequence[bool] | None = None,
 ) -> BundleResult:
     """Adjust cameras, points and segment lengths to the tracked markers (module docstring).
 
@@ -135,6 +136,7 @@ def bundle_adjust(
         outlier_px: observations missing by more than this after the first
             solve are dropped before the second.
         max_nfev: residual evaluations per solve at most.
+        hold_focal: per camera, whether its focal length is held as given.
 
     Returns:
         the :class:`BundleResult`.
@@ -142,42 +144,6 @@ def bundle_adjust(
     Raises:
         ValueError: on bad shapes.
         CalibrationError: when too little is seen to adjust anything.
-    """
-    options = dict(free_intrinsics=free_intrinsics, radial=radial, shoulder_width=shoulder_width,
-                   f_scale=f_scale, outlier_px=outlier_px, max_nfev=max_nfev)
-    start = time.perf_counter()
-    result = _adjust(cameras, image, sizes, **options)
-    free = [True] * len(cameras) if free_intrinsics is None else list(free_intrinsics)
-    odd = [ok and not FOCAL_RANGE[0] <= cam.f / float(size[0]) <= FOCAL_RANGE[1]
-           for cam, size, ok in zip(result.cameras, sizes, free)]
-    if any(odd):
-        held = []
-        for cam, size, bad in zip(result.cameras, sizes, odd):
-            f0 = FOCAL_PRIOR * float(size[0])
-            held.append(Camera(f0, cam.cx, cam.cy, cam.k1, cam.k2, cam.R, -cam.R @ (cam.centre * (f0 / cam.f)))
-                        if bad else cam)
-        result = _adjust(held, image, sizes, hold_focal=odd, **options)
-    result.seconds = time.perf_counter() - start
-    return result
-
-
-def _adjust(
-    cameras: Sequence[Camera],
-    image: npt.ArrayLike,
-    sizes: Sequence[Sequence[int]],
-    *,
-    free_intrinsics: Sequence[bool] | None = None,
-    radial: int = 1,
-    shoulder_width: float = 100.0,
-    f_scale: float = F_SCALE_PX,
-    outlier_px: float = OUTLIER_PX,
-    max_nfev: int = 100,
-    hold_focal: Sequence[bool] | None = None,
-) -> BundleResult:
-    """One adjustment from the given cameras (:func:`bundle_adjust` has the arguments).
-
-    Args:
-        hold_focal: per camera, whether its focal length is held as given.
     """
     im = np.asarray(image, dtype=np.float64)
     c = len(cameras)
@@ -226,8 +192,24 @@ def _adjust(
         proj = project_vectors(vec[k:k + 1], points[f_idx[sel], m_idx[sel]][None])[0]
         all_resid[f_idx[sel], k, m_idx[sel]] = np.linalg.norm(proj - im[f_idx[sel], k, m_idx[sel]], axis=1)
     used = np.isfinite(work).all(axis=-1) & np.isfinite(all_resid)
-    return BundleResult(cameras=cams, points=points, lengths=lengths, residuals=all_resid, used=used,
-                        seconds=time.perf_counter() - start, nfev=nfev)
+    result = BundleResult(cameras=cams, points=points, lengths=lengths, residuals=all_resid, used=used,
+                          seconds=time.perf_counter() - start, nfev=nfev)
+    held = [False] * c if hold_focal is None else list(hold_focal)
+    odd = [ok and not held_k and not FOCAL_RANGE[0] <= cam.f / float(size[0]) <= FOCAL_RANGE[1]
+           for cam, size, ok, held_k in zip(cams, sizes, free, held)]
+    if not any(odd):
+        return result
+    moved = []
+    for cam, size, bad in zip(cams, sizes, odd):
+        f0 = FOCAL_PRIOR * float(size[0])  # moved along its view, to keep the image's scale
+        moved.append(Camera(f0, cam.cx, cam.cy, cam.k1, cam.k2, cam.R, -cam.R @ (cam.centre * (f0 / cam.f)))
+                     if bad else cam)
+    again = bundle_adjust(moved, im, sizes, free_intrinsics=free, radial=radial, shoulder_width=shoulder_width,
+                          f_scale=f_scale, outlier_px=outlier_px, max_nfev=max_nfev,
+                          hold_focal=[h or o for h, o in zip(held, odd)])
+    again.seconds += result.seconds
+    again.nfev += nfev
+    return again
 
 
 def fit_camera(camera: Camera, world: npt.ArrayLike, image: npt.ArrayLike, size: Sequence[int],
