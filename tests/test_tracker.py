@@ -22,6 +22,13 @@ def truth(i: int, cam: int) -> np.ndarray:
     return BASE + off + cam * np.array([5.0, 10.0])
 
 
+def disc(img: np.ndarray, centre: np.ndarray, radius: int, bgr: tuple[int, int, int]) -> None:
+    """Draw an anti-aliased disc at a sub-pixel corner-origin centre."""
+    # cv2 coordinates put pixel centres at integers: subtract 0.5.
+    at = tuple(int(round((v - 0.5) * 16)) for v in centre)
+    cv2.circle(img, at, radius * 16, bgr, -1, lineType=cv2.LINE_AA, shift=4)
+
+
 class Scene:
     """Noisy backgrounds and anti-aliased discs at sub-pixel centres."""
 
@@ -36,10 +43,7 @@ class Scene:
         img = self.bg[(i + cam) % 3].copy()
         for m, (p, r) in enumerate(zip(truth(i, cam), RADII)):
             if m not in hide:
-                r_, g, b = COLOURS[MARKERS[m]]
-                # cv2 coordinates put pixel centres at integers: subtract 0.5.
-                centre = tuple(int(round((v - 0.5) * 16)) for v in p)
-                cv2.circle(img, centre, r * 16, (b, g, r_), -1, lineType=cv2.LINE_AA, shift=4)
+                disc(img, p, r, COLOURS[MARKERS[m]][::-1])
         return img
 
     def frame(self, i: int, hide: tuple[int, ...] = ()) -> list[np.ndarray]:
@@ -238,15 +242,11 @@ def test_two_same_coloured_discs_that_touch_keep_their_own_estimates() -> None:
     for cam in range(2):
         for m, xy in spots.items():
             tracker.reseed(cam, m, xy)
-    for i in range(1, 2):
-        frames = []
-        for cam in range(2):
-            img = scene.render(i, cam, hide=(2, 4))
-            for m, (x, y) in spots.items():
-                cv2.circle(img, (int(round((x - 0.5) * 16)), int(round((y - 0.5) * 16))), RADII[m] * 16, pink, -1,
-                           lineType=cv2.LINE_AA, shift=4)
-            frames.append(img)
-        state = tracker.update(frames)
+    frames = [scene.render(1, cam, hide=(2, 4)) for cam in range(2)]
+    for img in frames:
+        for m, xy in spots.items():
+            disc(img, xy, RADII[m], pink)
+    state = tracker.update(frames)
     for m, xy in spots.items():
         assert not state.lost[:, m].any()
         assert np.hypot(*(state.points[:, m] - xy).T).max() < 9.0, (m, state.points[:, m])  # the blob: 11.5 off
@@ -264,12 +264,9 @@ def test_a_filter_on_something_not_quite_its_colour_is_dropped() -> None:
     for i in range(1, 12):
         frames = [scene.render(i, cam, hide=(5,)) for cam in range(2)]
         for cam, img in enumerate(frames):
-            x, y = truth(i, cam)[5]
-            cv2.circle(img, (int(round((x - 0.5) * 16)), int(round((y - 0.5) * 16))), RADII[5] * 16, other, -1,
-                       lineType=cv2.LINE_AA, shift=4)
+            disc(img, truth(i, cam)[5], RADII[5], other)
         state = tracker.update(frames)
         if state.lost[:, 5].all() and lost_at is None:
             lost_at = i
-        others = [m for m in range(5)]
-        assert np.all(errors(state.points, i)[:, others] < 6.0)
+        assert np.all(errors(state.points, i)[:, :5] < 6.0)
     assert lost_at is not None and lost_at <= 4, lost_at
