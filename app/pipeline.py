@@ -170,9 +170,12 @@ class Pipeline:
         swapped in one camera are put back (:func:`find_swaps`), a view that
         does not meet the other in 3D is dropped (:func:`wrong_views`), as is
         the worse view (or both) of a marker whose position breaks its segment
-        lengths (:func:`armcap.chains.implausible`), a marker one camera sees is placed on its ray at its chain neighbour's
-        distance (:mod:`armcap.chains`), and each lost filter is told where
-        the 3D position puts its marker in its camera (:meth:`Tracker.hint`).
+        lengths (:func:`armcap.chains.implausible`), a marker one camera sees
+        is placed on its ray at its chain neighbour's distance
+        (:mod:`armcap.chains`), a blob on which two same-coloured markers line
+        up goes to the nearer one (:func:`nearer_twins`), and each lost filter
+        is told where the 3D position puts its marker in its camera
+        (:meth:`Tracker.hint`).
         """
         clock = time.perf_counter
         t0 = clock()
@@ -189,7 +192,7 @@ class Pipeline:
         points = self.calibration.undistort(state.points)  # pinhole pixels, what self.params project to
         x, err, _ = triangulate(self.params, points)
         if len(self.params) != 2:
-            state.position, state.error = x, err
+            state.position, state.error, state.pinhole = x, err, points
             return
         if self._fundamental is not None:
             last = np.where((self._age <= 3)[:, None], self._previous, np.nan)  # where they just were
@@ -231,7 +234,7 @@ class Pipeline:
         for m in np.flatnonzero(state.lost.all(axis=0)):
             expected[:, m] = self._locate(int(m), x)
         self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
-        state.position, state.error = x, err
+        state.position, state.error, state.pinhole = x, err, points
 
     def _locate(self, marker: int, position: FloatArray) -> FloatArray:
         """Where the blobs put a marker both cameras lost: (c, 2) tracked pixels, nan if nowhere."""
@@ -274,8 +277,8 @@ class Pipeline:
         geometry = np.where(np.isfinite(error), confidence_from_error(error), SINGLE_VIEW_CONFIDENCE)
         confidence = np.where(np.isfinite(position[..., 0]), mean_conf * geometry, 0.0)
         if len(self.params) >= 2 and n:
-            ideal = np.moveaxis(self.calibration.undistort(np.moveaxis(image, 1, 0)), 0, 1)
-            position = fit_chains(self.params, ideal, position, self.lengths.lengths[1:].reshape(2, 2))
+            pinhole = np.stack([s.pinhole for s in states])  # type: ignore[misc]  # (n, c, 6, 2)
+            position = fit_chains(self.params, pinhole, position, self.lengths.lengths[1:].reshape(2, 2))
         t1 = clock()
         t = np.asarray(times, dtype=np.float64)
         if np.any(np.diff(t) <= 0) or not np.isfinite(t).all():

@@ -106,6 +106,8 @@ class TrackState:
             None until the pipeline triangulates the frame.
         error: ``(6,) float`` their RMS reprojection errors, px (nan where a
             position rests on one view); None until triangulated.
+        pinhole: ``(c, 6, 2) float``, ``points`` undistorted, as the
+            triangulation used them; None until triangulated.
     """
 
     points: FloatArray
@@ -113,6 +115,7 @@ class TrackState:
     lost: BoolArray
     position: FloatArray | None = None
     error: FloatArray | None = None
+    pinhole: FloatArray | None = None
 
 
 class Tracker:
