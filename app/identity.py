@@ -146,10 +146,10 @@ def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, in
             fit[:, n] = np.where(count > 0, total / count, np.nan)
         drift[:, n] = np.linalg.norm(x[:, n] - previous[m], axis=1)
     # As tracked and swapped in both cameras, with all four views seen, the pair's two
-    # 3D points are the same, only their labels trade: how far the pair moved is the same for both (the nearer
-    # assignment to the last positions), and which labels are right is the body's to
-    # say. (Counted apart, a swap that has lasted past ``previous`` looks like a jump
-    # back and is never undone.)
+    # 3D points are the same, only their labels trade: how far the pair moved is the
+    # same for both (the nearer assignment to the last positions), and which labels
+    # are right is the body's to say. (Counted apart, a swap that has lasted past
+    # ``previous`` looks like a jump back and is never undone.)
     trade = bool(np.isfinite(points[:, idx]).all())  # all four views seen: the same two points
     if trade:
         better = 3 if np.nansum(drift[3]) < np.nansum(drift[0]) else 0
