@@ -3,9 +3,10 @@
 Two threads: a reader (:class:`armcap.engine_reader.SourceReader`) pulls
 frame pairs from the source (paced at the source's frame rate for files and
 the simulator, as they come for cameras) and an engine thread tracks, solves
-and sends each pair. The UI never waits on either: it polls
+and sends each pair. The UI never waits on either: a listener
+(:meth:`Engine.add_listener`) tells it a new frame is ready, and it reads
 :meth:`Engine.latest` (the newest images, result and particles) and
-:meth:`Engine.stats` from a timer (:mod:`armcap.engine_status`). Qt-free.
+:meth:`Engine.stats` (:mod:`armcap.engine_status`). Qt-free.
 
 A source that fails (a camera unplugged, a file gone) is closed, reported in
 :attr:`EngineStats.error` and opened again every ``reopen_delay`` seconds
@@ -129,6 +130,7 @@ class Engine:
         self._threads: list[threading.Thread] = []
         self._queue: queue.Queue[QueuedPair | None] = queue.Queue(maxsize=QUEUE_DEPTH)
         self._latest: Snapshot | None = None
+        self._listeners: list[Callable[[], None]] = []
         self._stats = EngineStats(destinations=[f"{h}:{p}" for h, p in self._destinations])
         self._latencies: deque[float] = deque(maxlen=LATENCY_WINDOW)
         self._done_times: deque[float] = deque(maxlen=240)
@@ -192,6 +194,18 @@ class Engine:
     def restart_tracking(self) -> None:
         """Search for a T-pose again from the next frame on."""
         self._restart = True
+
+    def add_listener(self, callback: Callable[[], None]) -> None:
+        """Call ``callback()`` (in the engine thread: it must only hand over, e.g. emit a Qt signal)
+        after every new :meth:`latest`."""
+        with self._lock:
+            self._listeners.append(callback)
+
+    def remove_listener(self, callback: Callable[[], None]) -> None:
+        """Stop calling ``callback`` (no error when it was not added)."""
+        with self._lock:
+            if callback in self._listeners:
+                self._listeners.remove(callback)
 
     def latest(self) -> Snapshot | None:
         """The newest processed frame pair (or None before the first)."""
@@ -378,6 +392,9 @@ class Engine:
     def _publish(self, snap: Snapshot) -> None:
         with self._lock:
             self._latest = snap
+            listeners = list(self._listeners)
+        for callback in listeners:
+            callback()
 
 
 _SESSIONS: dict[tuple[str, int], Any] = {}

@@ -33,7 +33,8 @@ class QueuedPair:
     Attributes:
         generation: which opening of the source it came from.
         frame: its index within its generation.
-        arrival: ``time.perf_counter()`` when it arrived (its capture time when the source stamps it).
+        arrival: ``time.perf_counter()`` when it arrived: its capture time when the source stamps it,
+            the time it was due for a paced source.
         images: one BGR image per camera.
     """
 
@@ -173,6 +174,8 @@ class SourceReader:
                         self.stop.wait(delay)
                     elif delay < -0.25:  # fell behind: do not rush to catch up
                         t0 = time.perf_counter() - frame * period
+                    # a paced frame arrives when it is due, as a camera's would: read ahead, it only waited
+                    arrival = max(arrival, time.perf_counter())
                 live = getattr(source, "n_frames", None) is None
                 status = _source_status(source)
                 if status is not None:

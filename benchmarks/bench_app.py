@@ -7,7 +7,8 @@ which streams VMC to a real UDP receiver on this machine while a
 
 Reported:
 - preview fps: frames the preview painted per second (the avatar view's paint
-  events; each new snapshot repaints both camera views and the avatar);
+  events; each new snapshot repaints both camera views and the avatar), and
+  how many of the engine's frames it skipped (a newer one was ready first);
 - engine fps: frames tracked, solved and sent per second;
 - latency: from a frame pair arriving from the source to its VMC bundle
   handed to the socket (median, 99th percentile), the engine's own clock;
@@ -18,8 +19,10 @@ Reported:
   in two pool threads of its own, not counted).
 
 Run: ``nice python benchmarks/bench_app.py [--seconds 20] [--particles 1500] [--prerendered N]``;
-``--prerendered 300`` renders the first 10 s beforehand and loops them, so the
-simulator's rendering does not compete with the app for the CPU.
+``--prerendered 600`` renders the session's 20 s beforehand and plays them
+forward and backward, so the simulator's rendering does not compete with the
+app for the CPU. (Rendering live, the session starts over every 20 s, and
+tracking with it from the T-pose.)
 Writes benchmarks/out/app.json (app-prerendered.json). Numbers from a loaded machine need a rerun on an idle one.
 """
 
@@ -52,18 +55,20 @@ def thread_cpu(native_id: int) -> float:
 
 
 class Replay:
-    """The simulator's first frames rendered beforehand, played in a loop (a FrameSource):
-    what the app costs without the simulator's rendering competing for the two cores."""
+    """The simulator's first frames rendered beforehand, played forward, backward, forward … (a FrameSource):
+    what the app costs without the simulator's rendering competing for the two cores. The motion
+    stays continuous where it turns, so the source never ends and tracking never restarts: an
+    endless source, like a camera."""
 
     def __init__(self, frames: list, fps: float, size: tuple[int, int]) -> None:
-        self.frames, self.fps, self.size, self.n_frames = frames, fps, size, len(frames)
+        self.frames, self.fps, self.size, self.n_frames = frames, fps, size, None
         self.index = 0
 
     def read(self):
-        if self.index >= len(self.frames):
-            return None
+        period = 2 * len(self.frames) - 2
+        i = self.index % period if period > 0 else 0
         self.index += 1
-        return self.frames[self.index - 1]
+        return self.frames[i if i < len(self.frames) else period - i]
 
     def close(self) -> None:
         pass
@@ -74,7 +79,7 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=20.0)
     ap.add_argument("--particles", type=int, default=1500)
     ap.add_argument("--prerendered", type=int, default=0, metavar="N",
-                    help="render the first N frames beforehand and loop them (0: render live)")
+                    help="render the first N frames beforehand and play them forward and backward (0: render live)")
     args = ap.parse_args()
     app = QApplication.instance() or QApplication([])
     session = simulator_session()
@@ -131,9 +136,10 @@ def main() -> None:
     received = [t for t in got if t0 <= t <= t0 + elapsed]
     result = {
         "seconds": round(elapsed, 2), "particles": args.particles, "source_fps": session.fps,
-        "source": f"{args.prerendered} pre-rendered frames looped" if args.prerendered else "simulator rendering live",
-        "preview_fps": round(painted / elapsed, 1), "preview_snapshots_per_s": round(drawn / elapsed, 1),
-        "engine_fps": round(frames / elapsed, 1),
+        "source": f"{args.prerendered} pre-rendered frames, forward and backward" if args.prerendered else "simulator rendering live",
+        "preview_fps": round(painted / elapsed, 2), "preview_snapshots_per_s": round(drawn / elapsed, 2),
+        "engine_fps": round(frames / elapsed, 2), "engine_frames": frames,
+        "preview_frames_skipped": max(frames - drawn, 0),
         "receiver_bundles_per_s": round(len(received) / elapsed, 1),
         "latency_ms_median": round(float(np.median(latencies)), 1),
         "latency_ms_p99": round(float(np.percentile(latencies, 99)), 1),

@@ -81,6 +81,21 @@ def test_tracks_without_a_calibration_and_keeps_history(session) -> None:
     assert engine.latest().result is None and engine.latest().state is not None
 
 
+def test_listeners_hear_of_every_new_frame_until_removed(session) -> None:
+    engine = Engine(lambda: SimulatorSource(session), REFERENCE_COLOURS, particles=100, realtime=False)
+    heard: list[int] = []
+    def listener() -> None:
+        heard.append(engine.latest().seq)
+    engine.add_listener(listener)
+    with engine:
+        wait_for(lambda: len(heard) >= 10)
+        engine.remove_listener(listener)
+        count = len(heard)
+        wait_for(lambda: engine.latest().seq >= heard[-1] + 5)
+    assert heard[:count] == list(range(1, count + 1)) and len(heard) <= count + 1  # one may have been on its way
+    engine.remove_listener(listener)  # again: no error
+
+
 def test_a_video_that_goes_away_is_reported_and_reopened(videos, session) -> None:
     left, right = videos
     engine = Engine(lambda: VideoPair([str(left), str(right)]), session.colours, session.true_calibration(),

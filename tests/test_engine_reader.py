@@ -104,7 +104,11 @@ def test_finite_sources_are_paced_at_their_frame_rate() -> None:
     start = time.perf_counter()
     reader.run()
     assert time.perf_counter() - start >= 5 / 50.0 - 0.01
-    assert len(_drain(pairs)) == 7
+    items = _drain(pairs)
+    assert len(items) == 7
+    # A paced frame arrives when it is due (as a camera's would), not when it was read ahead of time.
+    due = np.array([i.arrival for i in items[:-1]]) - items[0].arrival
+    assert np.all(np.abs(due - np.arange(6) / 50.0) < 0.008), due
 
 
 def test_a_live_source_drops_the_oldest_pair_and_recovers_from_a_lost_camera() -> None:

@@ -29,7 +29,8 @@ def test_preview_draws_markers_particles_and_the_avatar(qtbot) -> None:
     window.show()
     with engine:
         qtbot.waitUntil(lambda: window.frames_drawn >= 15 and window.avatar_view.paints >= 5 and engine.latest().result is not None, timeout=20000)
-        window.timer.stop()  # hold one snapshot on screen
+        engine.remove_listener(window._wake)  # hold one snapshot on screen
+        window.timer.stop()
         snap = engine.latest()
         window.show_snapshot(snap)
         window.poll()
@@ -59,6 +60,21 @@ def test_preview_draws_markers_particles_and_the_avatar(qtbot) -> None:
         got = avatar.pixelColor(px, py)
         bg = background[py, px]
         assert abs(got.red() - int(bg[0])) + abs(got.green() - int(bg[1])) + abs(got.blue() - int(bg[2])) > 60, hand
+
+
+def test_preview_draws_each_frame_when_the_engine_says_it_is_ready(qtbot) -> None:
+    session = simulator_session()
+    engine = Engine(lambda: SimulatorSource(session), session.colours, particles=100, realtime=True)
+    window = PreviewWindow(engine)
+    qtbot.addWidget(window)
+    window.timer.stop()  # only the engine's signal is left to start a drawing
+    window.show()
+    with engine:
+        qtbot.waitUntil(lambda: window.frames_drawn >= 20, timeout=20000)
+    assert window.frames_drawn >= 20 and window._seq == engine.latest().seq
+    other = Engine(lambda: SimulatorSource(session), session.colours, particles=100)
+    window.set_engine(other)
+    assert window._wake not in engine._listeners and window._wake in other._listeners
 
 
 def test_preview_loads_the_users_model_or_says_why_not(qtbot, tmp_path) -> None:

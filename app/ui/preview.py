@@ -1,8 +1,9 @@
 """The preview window: both camera views with the tracking, the avatar, fps and latency.
 
-It only draws: a QTimer polls the engine's newest snapshot (every 5 ms) and
-redraws when it changed. :attr:`PreviewWindow.shown_fps` is how many new
-frames per second it actually drew.
+It only draws: the engine tells it (through a queued Qt signal, from the
+engine thread) when a new frame is ready, and it draws the newest; a slow
+timer keeps the status line current while no frames come.
+:attr:`PreviewWindow.shown_fps` is how many new frames per second it actually drew.
 """
 
 from __future__ import annotations
@@ -19,8 +20,8 @@ from .avatar import Avatar, AvatarError
 from .avatar_view import AvatarView
 from .views import CameraView
 
-#: Milliseconds between two polls of the engine.
-POLL_MS = 5
+#: Milliseconds between two refreshes of the status line while no frame comes.
+STATUS_MS = 250
 
 
 def stats_line(stats: EngineStats, shown_fps: float | None = None) -> str:
@@ -56,6 +57,7 @@ class PreviewWindow(QWidget):
     """
 
     closed = Signal()
+    _frame_ready = Signal()
 
     def __init__(self, engine: Engine, avatar: Avatar | None = None, parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -89,8 +91,10 @@ class PreviewWindow(QWidget):
         self._seq = -1
         self._shown: deque[float] = deque(maxlen=120)
         self.frames_drawn = 0
+        self._frame_ready.connect(self.poll)  # emitted in the engine thread: queued to this one
+        self.engine.add_listener(self._wake)
         self.timer = QTimer(self)
-        self.timer.setInterval(POLL_MS)
+        self.timer.setInterval(STATUS_MS)
         self.timer.timeout.connect(self.poll)
         self.timer.start()
 
@@ -113,9 +117,18 @@ class PreviewWindow(QWidget):
             self.avatar_chosen(path)
         return True
 
+    def _wake(self) -> None:
+        """The engine's listener (engine thread): hand over to the GUI thread."""
+        try:
+            self._frame_ready.emit()
+        except RuntimeError:  # this window's Qt object is gone: stop listening
+            self.engine.remove_listener(self._wake)
+
     def set_engine(self, engine: Engine) -> None:
         """Show another engine (after a profile or calibration change)."""
+        self.engine.remove_listener(self._wake)
         self.engine = engine
+        engine.add_listener(self._wake)
         self._seq = -1
         for view in (self.left, self.right):
             view.set_colours(engine.colours)
