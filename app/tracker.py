@@ -356,6 +356,9 @@ class Tracker:
             self.lost |= drifted
             self.points[drifted] = np.nan
             self._off_blob[drifted] = 0
+            # A hint put it there as likely as not (the other camera's view of the same wrong
+            # spot): recovery searches for its blob first.
+            self._hint_failed |= drifted
         a, b = self._twins
         if a.size:
             gap = self.points[a] - self.points[b]

@@ -270,3 +270,29 @@ def test_a_filter_on_something_not_quite_its_colour_is_dropped() -> None:
             lost_at = i
         assert np.all(errors(state.points, i)[:, :5] < 6.0)
     assert lost_at is not None and lost_at <= 4, lost_at
+
+
+def test_a_filter_that_hints_keep_on_a_wrong_spot_finds_its_own_disc() -> None:
+    """Both cameras' filters on a static spot nearly the glove's colour (a wall under a changed light)
+    agree in 3D, so each camera's hint points at the spot: once off its blob, the filter searches."""
+    scene = Scene(9)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=9)
+    tracker.start(scene.frame(0))
+    r, g, b = COLOURS["left_hand"]
+    h, s, v = cv2.cvtColor(np.uint8([[[b, g, r]]]), cv2.COLOR_BGR2HSV)[0, 0]
+    other = tuple(int(c) for c in cv2.cvtColor(np.uint8([[[(int(h) + 20) % 180, s, v]]]), cv2.COLOR_HSV2BGR)[0, 0])
+    spot = np.array([[600.0, 60.0], [605.0, 70.0]])  # per camera, > 100 px from the glove's disc
+    for cam in range(2):
+        tracker.reseed(cam, 5, spot[cam])
+    hints = np.full((2, 6, 2), np.nan)
+    hints[:, 5] = spot
+    back = None
+    for i in range(1, 25):
+        frames = scene.frame(i)
+        for cam, img in enumerate(frames):
+            disc(img, spot[cam], RADII[5], other)
+        tracker.hint(hints)
+        state = tracker.update(frames)
+        on = not state.lost[:, 5].any() and errors(state.points, i)[:, 5].max() < 3.0
+        back = i if on and back is None else (back if on else None)
+    assert back is not None and back <= 12, back
