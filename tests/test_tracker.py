@@ -29,6 +29,13 @@ def disc(img: np.ndarray, centre: np.ndarray, radius: int, bgr: tuple[int, int, 
     cv2.circle(img, at, radius * 16, bgr, -1, lineType=cv2.LINE_AA, shift=4)
 
 
+def hue_turned(marker: str, turn: int) -> tuple[int, int, int]:
+    """BGR of a marker's colour with its hue turned by ``turn`` (OpenCV units): close for eq. 2, not the marker."""
+    r, g, b = COLOURS[marker]
+    h, s, v = cv2.cvtColor(np.uint8([[[b, g, r]]]), cv2.COLOR_BGR2HSV)[0, 0]
+    return tuple(int(c) for c in cv2.cvtColor(np.uint8([[[(int(h) + turn) % 180, s, v]]]), cv2.COLOR_HSV2BGR)[0, 0])
+
+
 class Scene:
     """Noisy backgrounds and anti-aliased discs at sub-pixel centres."""
 
@@ -257,9 +264,7 @@ def test_a_filter_on_something_not_quite_its_colour_is_dropped() -> None:
     scene = Scene(8)
     tracker = Tracker(COLOURS, n_cameras=2, seed=8)
     tracker.start(scene.frame(0))
-    r, g, b = COLOURS["left_hand"]
-    h, s, v = cv2.cvtColor(np.uint8([[[b, g, r]]]), cv2.COLOR_BGR2HSV)[0, 0]
-    other = tuple(int(c) for c in cv2.cvtColor(np.uint8([[[(int(h) + 20) % 180, s, v]]]), cv2.COLOR_HSV2BGR)[0, 0])
+    other = hue_turned("left_hand", 20)
     lost_at = None
     for i in range(1, 12):
         frames = [scene.render(i, cam, hide=(5,)) for cam in range(2)]
@@ -278,9 +283,7 @@ def test_a_filter_that_hints_keep_on_a_wrong_spot_finds_its_own_disc() -> None:
     scene = Scene(9)
     tracker = Tracker(COLOURS, n_cameras=2, seed=9)
     tracker.start(scene.frame(0))
-    r, g, b = COLOURS["left_hand"]
-    h, s, v = cv2.cvtColor(np.uint8([[[b, g, r]]]), cv2.COLOR_BGR2HSV)[0, 0]
-    other = tuple(int(c) for c in cv2.cvtColor(np.uint8([[[(int(h) + 20) % 180, s, v]]]), cv2.COLOR_HSV2BGR)[0, 0])
+    other = hue_turned("left_hand", 20)
     spot = np.array([[600.0, 60.0], [605.0, 70.0]])  # per camera, > 100 px from the glove's disc
     for cam in range(2):
         tracker.reseed(cam, 5, spot[cam])
