@@ -2,36 +2,23 @@
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pytest
 
-from armcap.calibration.dlt import solve_dlt
 from armcap.calibration.triangulate import project_all
 from armcap.chains import NOMINAL, SEGMENTS, SegmentLengths, implausible, on_sphere, place_single_view, rays
 
-K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
 #: A performer bending both arms: right_hand .. left_hand, body units.
 BODY = np.array([[-60.0, -40.0, 90.0], [-70.0, -50.0, 20.0], [-50.0, 0.0, 0.0],
                  [50.0, 0.0, 0.0], [110.0, 30.0, 30.0], [150.0, 60.0, 80.0]])
-
-
-def _params() -> np.ndarray:
-    cal = np.random.default_rng(0).uniform(-150.0, 150.0, size=(20, 3))
-    out = []
-    for yaw in (-0.35, 0.35):
-        rvec = cv2.Rodrigues(cv2.Rodrigues(np.array([0.0, np.pi + yaw, 0.0]))[0])[0].ravel()
-        uv, _ = cv2.projectPoints(cal.reshape(-1, 1, 3), rvec, np.array([0.0, 0.0, 500.0]), K, np.zeros(5))
-        out.append(solve_dlt(cal, uv.reshape(-1, 2) + 0.5))
-    return np.stack(out)
 
 
 def _lengths(x: np.ndarray) -> np.ndarray:
     return np.array([np.linalg.norm(x[a] - x[b]) for a, b in SEGMENTS])
 
 
-def test_rays_pass_through_the_points_they_see() -> None:
-    params = _params()
+def test_rays_pass_through_the_points_they_see(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     image = project_all(params, BODY)
     centres, dirs = rays(params, image)
     for c in range(2):
@@ -41,8 +28,8 @@ def test_rays_pass_through_the_points_they_see() -> None:
         np.testing.assert_allclose(centres[c] + along[:, None] * dirs[c], BODY, atol=1e-6)
 
 
-def test_a_marker_one_camera_sees_is_placed_exactly() -> None:
-    params = _params()
+def test_a_marker_one_camera_sees_is_placed_exactly(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     image = project_all(params, BODY)
     image[1, 0] = np.nan  # right hand hidden from camera 1
     image[0, 4] = np.nan  # left elbow hidden from camera 0
@@ -53,8 +40,8 @@ def test_a_marker_one_camera_sees_is_placed_exactly() -> None:
     np.testing.assert_allclose(out, BODY, atol=1e-6)
 
 
-def test_a_hand_hangs_on_an_elbow_placed_before_it() -> None:
-    params = _params()
+def test_a_hand_hangs_on_an_elbow_placed_before_it(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     image = project_all(params, BODY)
     image[0, [4, 5]] = np.nan
     position = BODY.copy()
@@ -64,8 +51,8 @@ def test_a_hand_hangs_on_an_elbow_placed_before_it() -> None:
     np.testing.assert_allclose(out[4:], BODY[4:], atol=1e-6)
 
 
-def test_unseen_markers_and_missing_anchors_stay_missing() -> None:
-    params = _params()
+def test_unseen_markers_and_missing_anchors_stay_missing(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     image = project_all(params, BODY)
     image[:, 0] = np.nan  # the right hand: seen by neither camera
     image[0, 1] = np.nan  # the right elbow: one camera, but its shoulder is missing too
@@ -99,11 +86,11 @@ def test_lengths_follow_the_measurements_not_outliers() -> None:
     np.testing.assert_allclose(lengths.lengths, _lengths(BODY), atol=0.6)
 
 
-def test_shapes_are_checked() -> None:
+def test_shapes_are_checked(stereo_dlt: np.ndarray) -> None:
     with pytest.raises(ValueError):
         SegmentLengths().update(np.zeros((3, 5, 3)), np.zeros((3, 5)))
     with pytest.raises(ValueError):
-        place_single_view(_params(), np.zeros((2, 6, 3)), np.zeros((6, 3)), NOMINAL, np.zeros((6, 3)))
+        place_single_view(stereo_dlt, np.zeros((2, 6, 3)), np.zeros((6, 3)), NOMINAL, np.zeros((6, 3)))
 
 
 def test_a_marker_that_breaks_both_its_segments_is_implausible() -> None:

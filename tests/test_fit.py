@@ -2,29 +2,16 @@
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pytest
 
-from armcap.calibration.dlt import solve_dlt
 from armcap.calibration.triangulate import project_all, triangulate
 from armcap.fit import LENGTH_SIGMA, fit_chains
 from armcap.markers import CHAINS
 
-K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
 #: right_hand .. left_hand, body units; the left arm hangs straight down.
 BODY = np.array([[-60.0, -40.0, 90.0], [-70.0, -50.0, 20.0], [-50.0, 0.0, 0.0],
                  [50.0, 0.0, 0.0], [50.0, -75.0, 0.0], [50.0, -150.0, 0.0]])
-
-
-def _params() -> np.ndarray:
-    cal = np.random.default_rng(0).uniform(-150.0, 150.0, size=(20, 3))
-    out = []
-    for yaw in (-0.35, 0.35):
-        rvec = cv2.Rodrigues(cv2.Rodrigues(np.array([0.0, np.pi + yaw, 0.0]))[0])[0].ravel()
-        uv, _ = cv2.projectPoints(cal.reshape(-1, 1, 3), rvec, np.array([0.0, 0.0, 500.0]), K, np.zeros(5))
-        out.append(solve_dlt(cal, uv.reshape(-1, 2) + 0.5))
-    return np.stack(out)
 
 
 def _lengths(x: np.ndarray) -> np.ndarray:
@@ -35,15 +22,15 @@ def _views(params: np.ndarray, x: np.ndarray) -> np.ndarray:
     return project_all(params, x)[None]  # (1, c, 6, 2)
 
 
-def test_exact_views_and_lengths_fit_the_truth_from_a_poor_start() -> None:
-    params = _params()
+def test_exact_views_and_lengths_fit_the_truth_from_a_poor_start(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     start = BODY + np.random.default_rng(1).normal(0.0, 4.0, BODY.shape)
     fitted = fit_chains(params, _views(params, BODY), start[None], _lengths(BODY))
     np.testing.assert_allclose(fitted[0], BODY, atol=1e-3)
 
 
-def test_a_view_off_the_joint_moves_the_joint_less_than_triangulation_does() -> None:
-    params = _params()
+def test_a_view_off_the_joint_moves_the_joint_less_than_triangulation_does(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     image = _views(params, BODY)
     image[0, 1, 1] += (6.0, 0.0)  # the right elbow's band seen 6 px off in the right camera
     alone, _, _ = triangulate(params, image[0])
@@ -52,8 +39,8 @@ def test_a_view_off_the_joint_moves_the_joint_less_than_triangulation_does() -> 
     np.testing.assert_allclose(_lengths(fitted), _lengths(BODY), atol=1.5 * LENGTH_SIGMA)  # held, softly
 
 
-def test_a_straight_arm_stays_straight_when_its_lengths_are_measured_long() -> None:
-    params = _params()
+def test_a_straight_arm_stays_straight_when_its_lengths_are_measured_long(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     image = _views(params, BODY)  # the left arm hangs straight
     long = _lengths(BODY) * 1.015  # 1.5% long: a hard constraint would bend the elbow by ~15 degrees
     fitted = fit_chains(params, image, BODY[None], long)[0]
@@ -62,8 +49,8 @@ def test_a_straight_arm_stays_straight_when_its_lengths_are_measured_long() -> N
     assert bend < 3.0
 
 
-def test_one_view_of_a_marker_is_enough_and_no_view_leaves_the_arm_alone() -> None:
-    params = _params()
+def test_one_view_of_a_marker_is_enough_and_no_view_leaves_the_arm_alone(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     image = _views(params, BODY)
     image[0, 0, 5] = np.nan  # left hand: the right camera only
     image[0, :, 0] = np.nan  # right hand: no camera
@@ -75,8 +62,8 @@ def test_one_view_of_a_marker_is_enough_and_no_view_leaves_the_arm_alone() -> No
     assert np.isnan(fitted[0]).all()
 
 
-def test_bad_shapes_raise() -> None:
-    params = _params()
+def test_bad_shapes_raise(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
     with pytest.raises(ValueError, match="image"):
         fit_chains(params, np.zeros((1, 3, 6, 2)), BODY[None], _lengths(BODY))
     with pytest.raises(ValueError, match="lengths"):
