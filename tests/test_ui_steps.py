@@ -47,6 +47,20 @@ def test_classify_pose_at_the_four_holds(session) -> None:
     assert classify_pose(one_camera, tpose) is None
 
 
+def test_classify_pose_with_same_coloured_markers_traded_in_one_camera(session) -> None:
+    """The wizard tracks without the 3D checks: the pink right shoulder and left elbow may trade places."""
+    image = session.truth.image
+    tpose = image[0]
+    pink = (MARKERS.index("right_shoulder"), MARKERS.index("left_elbow"))
+    for k, frame in enumerate(session.pose_frames):
+        traded = image[frame].copy()
+        traded[0, list(pink)] = traded[0, list(pink[::-1])]
+        assert classify_pose(traded, tpose, [pink]) == k
+    up = image[session.pose_frames[2]].copy()
+    up[0, list(pink)] = up[0, list(pink[::-1])]
+    assert classify_pose(up, tpose) is None  # without the pairs, the traded arms up is no pose
+
+
 def test_colours_from_a_click_and_from_the_tpose(session) -> None:
     images = session.render(0)
     points = session.truth.image[0]
@@ -79,3 +93,13 @@ def test_check_calibration_on_exact_and_on_poor_pose_points(session) -> None:
     poor = check_calibration(calib, bent)
     assert not poor.good and any("elbows" in a or "camera" in a for a in poor.advice)
     assert project(calib.params[0], np.zeros((1, 3))).shape == (1, 2)
+
+
+def test_check_calibration_puts_same_coloured_markers_back_first(session) -> None:
+    calib = session.true_calibration()
+    points = session.truth.image[session.pose_frames].copy()  # (4, 2, 6, 2)
+    pink = (MARKERS.index("right_shoulder"), MARKERS.index("left_elbow"))
+    points[2, 0, list(pink)] = points[2, 0, list(pink[::-1])]  # traded in the left camera, arms up
+    assert check_calibration(calib, points).angle_error > 15.0
+    fixed = check_calibration(calib, points, [pink])
+    assert fixed.good and fixed.angle_error < 8.0

@@ -122,7 +122,8 @@ class PosePage(QWizardPage):
             return
         fps = engine.fps or 30.0
         _, points, conf = engine.recent(int(round(fps)))
-        pose = classify_pose(held_position(points), st.tpose) if len(points) else None
+        shared = ColourModel(st.colours).shared_pairs()
+        pose = classify_pose(held_position(points), st.tpose, shared) if len(points) else None
         if pose != self.pose:
             self.info.setText(f"Waiting for the {POSES[self.pose][0].lower()} …")
             return
@@ -174,7 +175,7 @@ class ResultPage(QWizardPage):
             return
         # The check rebuilds every tracked marker, the faint ones too (calibration kept the confident ones only).
         seen = average_pose_points(track, None, frames, window=POSE_WINDOW)
-        st.check = check = check_calibration(st.calibration, seen)
+        st.check = check = check_calibration(st.calibration, seen, shared)
         rows = "".join(f"<tr><td>{name} camera</td><td>{cam.rms_px:.2f} px</td><td>{cam.n_points} points</td></tr>"
                        for name, cam in zip(("left", "right"), st.calibration.cameras))
         angles = "".join(

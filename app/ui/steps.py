@@ -22,6 +22,7 @@ import numpy.typing as npt
 
 from ..calibration.file import Calibration
 from ..calibration.triangulate import triangulate
+from ..calibration.wand import fix_swaps
 from ..markers import MARKERS, RGB
 from ..solve import elbow_angle
 from ..types import FloatArray, Image
@@ -100,16 +101,33 @@ def _axes(tpose: FloatArray) -> tuple[FloatArray, FloatArray, float, FloatArray]
     return (rs + ls) / 2.0, ux, scale, up
 
 
-def classify_pose(points: npt.ArrayLike, tpose: npt.ArrayLike) -> int | None:
+def _labellings(shared: Sequence[tuple[int, int]]) -> list[npt.NDArray[np.intp]]:
+    """(6,) marker orders: every choice of which shared-colour pairs are traded."""
+    out = [np.arange(len(MARKERS))]
+    for i, j in shared:
+        for order in list(out):
+            traded = order.copy()
+            traded[[i, j]] = traded[[j, i]]
+            out.append(traded)
+    return out
+
+
+def classify_pose(points: npt.ArrayLike, tpose: npt.ArrayLike,
+                  shared: Sequence[tuple[int, int]] = ()) -> int | None:
     """Which calibration pose (0-3) the markers show, or None when unsure.
 
     Each pose's targets (interface page) are drawn with the performer's own
     T-pose image axes (weak perspective: body X along the shoulders, Y up,
     Z ignored) and the nearest one wins, per camera; the cameras must agree.
+    Markers that share a colour may have traded places on the way into the
+    pose (the wizard tracks without the 3D checks): each camera is matched
+    with either labelling of each such pair (the calibration sorts them out
+    the same way, :func:`armcap.calibration.poses.calibrate_poses`).
 
     Args:
         points: (c, 6, 2) float, the held marker positions, nan = unseen.
         tpose: (c, 6, 2) float, the same camera's markers in the T-pose.
+        shared: marker index pairs that share a colour.
     """
     from ..calibration.poses import POSE_TARGETS
     p, t = np.asarray(points, float), np.asarray(tpose, float)
@@ -125,7 +143,8 @@ def classify_pose(points: npt.ArrayLike, tpose: npt.ArrayLike) -> int | None:
             continue
         # body X is toward the performer's left; in a camera facing them that is image +x (the T-pose order)
         predicted = origin + scale * (POSE_TARGETS[..., 0:1] * ux + POSE_TARGETS[..., 1:2] * up)  # (4, 6, 2)
-        cost = np.linalg.norm(predicted[:, seen] - p[c][seen], axis=-1).mean(axis=1)
+        cost = np.min([np.linalg.norm(predicted[:, seen[order]] - p[c][order][seen[order]], axis=-1).mean(axis=1)
+                       for order in _labellings(shared)], axis=0)  # (4,)
         best = int(np.argmin(cost))
         if cost[best] > POSE_MATCH * scale:
             return None
@@ -211,12 +230,15 @@ class CalibrationCheck:
         return not self.advice
 
 
-def check_calibration(calib: Calibration, image_points: npt.ArrayLike) -> CalibrationCheck:
+def check_calibration(calib: Calibration, image_points: npt.ArrayLike,
+                      shared: Sequence[tuple[int, int]] = ()) -> CalibrationCheck:
     """Rebuild the four poses in 3D and compare the elbow angles with the poses' (paper sec. 6.2).
 
     Args:
         calib: the calibration just made.
         image_points: (4, c, 6, 2) float, the poses' marker images it was made from.
+        shared: marker index pairs that share a colour: where they traded places
+            in a pose, they are put back first (:func:`armcap.calibration.wand.fix_swaps`).
     """
     img = np.asarray(image_points, float)
     if img.ndim != 4 or img.shape[0] != 4 or img.shape[2:] != (len(MARKERS), 2):
@@ -229,6 +251,8 @@ def check_calibration(calib: Calibration, image_points: npt.ArrayLike) -> Calibr
             warnings.simplefilter("ignore", RuntimeWarning)
             still = np.nanmedian(img[:, :, m], axis=0)  # (c, 2)
         img[:, :, m] = np.where(np.isfinite(img[:, :, m]), img[:, :, m], still[None])
+    if c == 2:
+        img = fix_swaps(calib.params, img, shared)
     flat = img.transpose(1, 0, 2, 3).reshape(c, 4 * len(MARKERS), 2)
     x, _, _ = triangulate(calib.params, flat)
     angles = elbow_angle(x.reshape(4, len(MARKERS), 3))  # (4, 2)
