@@ -85,9 +85,6 @@ HINT_SPREAD = 12.0
 HINT_SEARCH = 30
 #: A live estimate on no blob of its colour for this many frames in a row is lost.
 OFF_BLOB_FRAMES = 3
-#: Fraction of the way from their estimate to its blob's centroid that a filter's particles are moved
-#: each frame (0.15-0.35 cut swaps over 5 frames in bench_scenarios from 7 to 1-4; 0.5 let some run long).
-FOLLOW_BLOB = 0.25
 #: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
 RECOVER_DISTANCE = 40.0
 
@@ -368,15 +365,6 @@ class Tracker:
             merged = np.einsum("ij,ij->i", gap, gap) < OCCUPIED_MARGIN**2  # nan -> False
             both = np.concatenate([a[merged], b[merged]])
             self.points[both] = before[both]
-        # The particles follow their blob: left to themselves they slide along the marker's
-        # edge onto a neighbour of near colour (a sleeve in dim light), and the window the
-        # blob is searched in slides with them, off the marker.
-        moved = np.flatnonzero(~self.lost & (area > 0) & np.isfinite(self.points[:, 0]))
-        if a.size:
-            moved = np.setdiff1d(moved, both)
-        if moved.size:
-            shift = (FOLLOW_BLOB * (self.points[moved] - before[moved])).astype(np.float32)
-            self._require().xy[:, moved] += shift.T[:, :, None]
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""

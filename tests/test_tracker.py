@@ -299,37 +299,3 @@ def test_a_filter_that_hints_keep_on_a_wrong_spot_finds_its_own_disc() -> None:
         on = not state.lost[:, 5].any() and errors(state.points, i)[:, 5].max() < 3.0
         back = i if on and back is None else (back if on else None)
     assert back is not None and back <= 12, back
-
-
-def _cloud_drift(follow: float, monkeypatch: pytest.MonkeyPatch) -> tuple[float, float]:
-    """Left elbow's disc with a near-coloured patch beside it (a sleeve in dim light), 60 frames:
-    the worst estimate error and the worst distance of the particles' mean from the disc."""
-    import armcap.tracker as tracker_module
-
-    monkeypatch.setattr(tracker_module, "FOLLOW_BLOB", follow)
-    scene = Scene(10)
-    tracker = Tracker(COLOURS, n_cameras=2, seed=10)
-    tracker.start(scene.frame(0))
-    near = hue_turned("left_elbow", 18)
-    worst_estimate = worst_cloud = 0.0
-    for i in range(1, 61):
-        frames = scene.frame(i)
-        for cam, img in enumerate(frames):
-            x, y = truth(i, cam)[4]
-            cv2.rectangle(img, (int(x) + RADII[4] - 2, int(y) - 40), (int(x) + RADII[4] + 40, int(y) + 10), near, -1)
-            disc(img, (x, y), RADII[4], COLOURS["left_elbow"][::-1])
-        state = tracker.update(frames)
-        worst_estimate = max(worst_estimate, float(errors(state.points, i)[:, 4].max()))
-        cloud = tracker.particles[:, 4].mean(axis=1) - np.stack([truth(i, 0)[4], truth(i, 1)[4]])
-        worst_cloud = max(worst_cloud, float(np.hypot(*cloud.T).max()))
-    return worst_estimate, worst_cloud
-
-
-def test_the_particles_follow_their_blob_not_a_near_coloured_neighbour(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The blob keeps the estimate on the disc either way; following it keeps the particles nearer."""
-    from armcap.tracker import FOLLOW_BLOB
-
-    left_alone = _cloud_drift(0.0, monkeypatch)
-    following = _cloud_drift(FOLLOW_BLOB, monkeypatch)
-    assert left_alone[0] < 3.0 and following[0] < 3.0
-    assert following[1] < 0.85 * left_alone[1], (following, left_alone)
