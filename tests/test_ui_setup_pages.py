@@ -7,12 +7,11 @@ import pytest
 
 pytest.importorskip("pytestqt")
 
-from PySide6.QtWidgets import QWizardPage  # noqa: E402
 
 from armcap.engine_status import Snapshot  # noqa: E402
 from armcap.live import CameraConfig  # noqa: E402
 from armcap.markers import MARKERS  # noqa: E402
-from armcap.ui.setup_pages import ColoursPage, SourcePage, camera_views, show_snapshot  # noqa: E402
+from armcap.ui.setup_pages import ColoursPage, SourcePage, ViewsPage, show_snapshot  # noqa: E402
 from armcap.ui.wizard import WizardState  # noqa: E402
 
 
@@ -76,9 +75,9 @@ def test_colours_page_samples_a_clicked_colour(qtbot) -> None:
 
 
 def test_show_snapshot_draws_each_snapshot_once(qtbot, monkeypatch) -> None:
-    page = QWizardPage()
+    page = ViewsPage(None, "views", "")  # type: ignore[arg-type]  # no wizard needed to show snapshots
     qtbot.addWidget(page)
-    left, right, _ = camera_views(page)
+    left, right = page.views
     drawn: list[tuple] = []
     for view in (left, right):
         qtbot.addWidget(view)

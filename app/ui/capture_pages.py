@@ -20,26 +20,22 @@ from ..calibration.poses import POSE_WINDOW, average_pose_points, calibrate_pose
 from ..colour import ColourModel
 from ..engine_status import Snapshot
 from .figures import PoseFigure
-from .setup_pages import camera_views, show_snapshot
+from .setup_pages import ViewsPage, show_snapshot
 from .steps import POSES, check_calibration, classify_pose, held_position, held_still, pose_track
 
 if TYPE_CHECKING:
     from .wizard import CalibrationWizard
 
 
-class TPosePage(QWizardPage):
+class TPosePage(ViewsPage):
     """Step 4: tracking starts from a T-pose; the user checks the labels."""
 
     def __init__(self, wizard: "CalibrationWizard") -> None:
-        super().__init__()
-        self.wiz = wizard
-        self.setTitle("T-pose")
-        self.setSubTitle("Stand in a T-pose: both arms straight out to the sides. Check that each marker is "
+        super().__init__(wizard, "T-pose",
+                         "Stand in a T-pose: both arms straight out to the sides. Check that each marker is "
                          "labelled right in both views, then press Next.")
-        self.views_ = camera_views(self)
-        self.views = self.views_[:2]
         layout = QVBoxLayout(self)
-        layout.addLayout(self.views_[2])
+        layout.addLayout(self.view_row)
         row = QHBoxLayout()
         self.info = QLabel("looking for a T-pose …")
         again = QPushButton("Search again")
@@ -73,21 +69,18 @@ class TPosePage(QWizardPage):
         return self.wiz.state.tpose is not None
 
 
-class PosePage(QWizardPage):
+class PosePage(ViewsPage):
     """Steps 5-8: one calibration pose: its picture, a countdown, capture once held still."""
 
     def __init__(self, wizard: "CalibrationWizard", pose: int) -> None:
-        super().__init__()
-        self.wiz, self.pose = wizard, pose
         name, how = POSES[pose]
-        self.setTitle(f"Pose {pose + 1} of 4: {name}")
-        self.setSubTitle(f"Hold {how}. Stay still when the countdown ends; it captures by itself.")
-        self.views_ = camera_views(self)
-        self.views = self.views_[:2]
+        super().__init__(wizard, f"Pose {pose + 1} of 4: {name}",
+                         f"Hold {how}. Stay still when the countdown ends; it captures by itself.")
+        self.pose = pose
         self.figure = PoseFigure(pose)
         self.figure.setFixedWidth(300)
         top = QHBoxLayout()
-        top.addLayout(self.views_[2], 1)
+        top.addLayout(self.view_row, 1)
         top.addWidget(self.figure)
         layout = QVBoxLayout(self)
         layout.addLayout(top)

@@ -1,7 +1,7 @@
 """The calibration wizard's first pages: the cameras, framing the upper body, the marker colours.
 
-Also the pair of camera views that every page with pictures shows
-(:func:`camera_views`, :func:`show_snapshot`). The pages are driven by
+Also what every page with pictures shares: :class:`ViewsPage`, the pair of
+camera views, and :func:`show_snapshot`. The pages are driven by
 :class:`armcap.ui.wizard.CalibrationWizard`.
 """
 
@@ -26,13 +26,24 @@ if TYPE_CHECKING:
     from .wizard import CalibrationWizard, WizardState
 
 
-def camera_views(page: QWizardPage) -> tuple[CameraView, CameraView, QHBoxLayout]:
-    """The left and the right camera view of ``page``, side by side in a row to lay out."""
-    row = QHBoxLayout()
-    left, right = CameraView("left camera"), CameraView("right camera")
-    row.addWidget(left)
-    row.addWidget(right)
-    return left, right, row
+class ViewsPage(QWizardPage):
+    """A wizard step that shows both cameras: :attr:`views` (left, right), side by side in :attr:`view_row`
+    for the page to lay out.
+
+    Args:
+        wizard: the wizard the page belongs to (:attr:`wiz`).
+        title, subtitle: what the page says at its top.
+    """
+
+    def __init__(self, wizard: "CalibrationWizard", title: str, subtitle: str) -> None:
+        super().__init__()
+        self.wiz = wizard
+        self.setTitle(title)
+        self.setSubTitle(subtitle)
+        self.views = (CameraView("left camera"), CameraView("right camera"))
+        self.view_row = QHBoxLayout()
+        for view in self.views:
+            self.view_row.addWidget(view)
 
 
 def show_snapshot(views: tuple[CameraView, CameraView], snap: Snapshot | None, colours: dict[str, RGB],
@@ -122,19 +133,15 @@ class SourcePage(QWizardPage):
         return True
 
 
-class FramingPage(QWizardPage):
+class FramingPage(ViewsPage):
     """Step 2: both views must frame the upper body."""
 
     def __init__(self, wizard: "CalibrationWizard") -> None:
-        super().__init__()
-        self.wiz = wizard
-        self.setTitle("Frame your upper body")
-        self.setSubTitle("Sit as you will sit. Both views should show your head, both shoulders, and both hands "
+        super().__init__(wizard, "Frame your upper body",
+                         "Sit as you will sit. Both views should show your head, both shoulders, and both hands "
                          "with your arms out to the sides and straight up. Move a camera until they do.")
-        self.views_ = camera_views(self)
-        self.views = self.views_[:2]
         layout = QVBoxLayout(self)
-        layout.addLayout(self.views_[2])
+        layout.addLayout(self.view_row)
         self.info = QLabel("opening the cameras …")
         layout.addWidget(self.info)
 
@@ -155,17 +162,13 @@ class FramingPage(QWizardPage):
         return self.wiz.engine is not None and self.wiz.engine.latest() is not None
 
 
-class ColoursPage(QWizardPage):
+class ColoursPage(ViewsPage):
     """Step 3: the markers' colours: click each in a view, or learn all six from a T-pose."""
 
     def __init__(self, wizard: "CalibrationWizard") -> None:
-        super().__init__()
-        self.wiz = wizard
-        self.setTitle("Marker colours")
-        self.setSubTitle("Pick a marker in the list, then click it in a view to sample its colour; or stand in a "
+        super().__init__(wizard, "Marker colours",
+                         "Pick a marker in the list, then click it in a view to sample its colour; or stand in a "
                          "T-pose and press “Learn all six”.")
-        self.views_ = camera_views(self)
-        self.views = self.views_[:2]
         self.list = QListWidget()
         self.list.setMaximumWidth(210)
         for name in MARKERS:
@@ -180,7 +183,7 @@ class ColoursPage(QWizardPage):
         side.addWidget(self.learn)
         side.addWidget(self.reset)
         row = QHBoxLayout()
-        row.addLayout(self.views_[2], 1)
+        row.addLayout(self.view_row, 1)
         row.addLayout(side)
         layout = QVBoxLayout(self)
         layout.addLayout(row)
