@@ -101,7 +101,8 @@ class SourceReader:
             for k, v in values.items():
                 setattr(self.stats, k, v)
 
-    def _put(self, item: QueuedPair, live: bool) -> None:
+    def _put(self, item: QueuedPair | None, live: bool) -> None:
+        """Queue ``item`` (None: the end) unless stopped; a live source's oldest pair makes way."""
         while not self.stop.is_set():
             try:
                 self.pairs.put(item, timeout=0.1)
@@ -114,14 +115,6 @@ class SourceReader:
                             self.stats.dropped += 1
                     except queue.Empty:
                         pass
-
-    def _put_end(self) -> None:
-        while not self.stop.is_set():
-            try:
-                self.pairs.put(None, timeout=0.1)
-                return
-            except queue.Full:
-                continue
 
     def run(self) -> None:
         """Open, read and queue until :attr:`stop` is set (or the source ends without ``loop``)."""
@@ -188,4 +181,4 @@ class SourceReader:
             if source is not None:
                 source.close()
             if not self.stop.is_set():
-                self._put_end()
+                self._put(None, live=False)
