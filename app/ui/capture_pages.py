@@ -93,10 +93,12 @@ class PosePage(ViewsPage):
         row.addWidget(redo)
         layout.addLayout(row)
         self._ready_at = 0.0
+        self._shared: list[tuple[int, int]] = []
 
     def initializePage(self) -> None:  # noqa: N802 (Qt)
         self.wiz.start_engine()  # running on; started again when coming back from the result
         self.wiz.state.windows[self.pose] = None
+        self._shared = ColourModel(self.wiz.state.colours).shared_pairs()  # the colours are set by now
         self._ready_at = time.perf_counter() + self.wiz.countdown
         self.completeChanged.emit()
 
@@ -115,8 +117,7 @@ class PosePage(ViewsPage):
             return
         fps = engine.fps or 30.0
         _, points, conf = engine.recent(int(round(fps)))
-        shared = ColourModel(st.colours).shared_pairs()
-        pose = classify_pose(held_position(points), st.tpose, shared) if len(points) else None
+        pose = classify_pose(held_position(points), st.tpose, self._shared) if len(points) else None
         if pose != self.pose:
             self.info.setText(f"Waiting for the {POSES[self.pose][0].lower()} …")
             return
