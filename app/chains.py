@@ -72,8 +72,9 @@ class SegmentLengths:
         """Take the segments of frames whose both ends triangulated well.
 
         Args:
-            position : (n, 6, 3) float, triangulated markers, nan = missing.
-            error : (n, 6) float, their reprojection errors, px.
+            position : (n, 6, 3) float, triangulated markers (or the joints
+                fitted to them, :func:`armcap.fit.fit_chains`), nan = missing.
+            error : (n, 6) float, the markers' reprojection errors, px.
         """
         x, e = np.asarray(position, dtype=np.float64), np.asarray(error, dtype=np.float64)
         check_shape(x, (None, 6, 3), "position")

@@ -12,7 +12,10 @@ eqs. 6-7), each view weighted by how well its kind of marker is measured
 lengths as soft constraints (:data:`LENGTH_SIGMA`). Soft, because a length
 measured a percent long would force a straight arm to bend: at 145 units
 from shoulder to hand, 1.5 units too much in the forearm is a 17 degree bend.
-The triangulated positions start the fit; an arm with a marker that no
+A bent elbow's band is seen toward the outside of the bend
+(:mod:`armcap.calibration.bands`): each view of it is compared with where
+that camera sees it, so the fit returns the joint. The
+triangulated positions start the fit; an arm with a marker that no
 camera sees is left as it is. Views on the wrong spot are not this module's
 business: :func:`armcap.identity.wrong_views` has dropped them before.
 
@@ -24,6 +27,8 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
+from .calibration.bands import band_shift
+from .calibration.dlt import camera_centre
 from .markers import CHAINS
 from .types import FloatArray, check_shape
 
@@ -41,7 +46,7 @@ DAMPING = 1e-3
 
 
 def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayLike,
-               lengths: npt.ArrayLike, sigma: npt.ArrayLike = SIGMA) -> FloatArray:
+               lengths: npt.ArrayLike, sigma: npt.ArrayLike = SIGMA, bands: bool = True) -> FloatArray:
     """Fit both arms of every frame as near-rigid two-segment chains.
 
     Args:
@@ -53,6 +58,8 @@ def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayL
         lengths : (2, 2) float, ``[[upper arm, forearm]]`` of each chain of
             :data:`armcap.markers.CHAINS`, body units.
         sigma : (3,) float, image noise of shoulder, elbow and hand, px.
+        bands: whether an elbow band's views are where each camera sees it
+            (:mod:`armcap.calibration.bands`) rather than at its joint.
 
     Returns:
         (n, 6, 3) float: the fitted positions; unchanged for an arm with a
@@ -87,10 +94,15 @@ def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayL
     offset, depth = p[:, [3, 7]], p[:, 8:11]  # (c, 2), (c, 3)
     weight = np.where(seen, 1.0, 0.0)[..., None] * w_sigma[None, :, None, None]  # (k, 3, c, 1)
     k = len(joints)
+    centres = np.stack([camera_centre(q) for q in p])
+    shift = np.zeros((k, 3, c, 3))
     ends = ((1, 0), (2, 1))  # the segments: elbow - shoulder, hand - elbow
     for _ in range(ITERATIONS):
-        wz = joints @ depth.T + 1.0  # (k, 3, c)
-        proj = (np.einsum("kmj,cij->kmci", joints, rows) + offset) / wz[..., None]  # (k, 3, c, 2)
+        if bands:  # where each camera sees each marker now, held for this step's derivatives
+            shift = band_shift(joints, centres)
+        seen_at = joints[:, :, None, :] + shift  # (k, 3, c, 3)
+        wz = np.einsum("kmca,ca->kmc", seen_at, depth) + 1.0  # (k, 3, c)
+        proj = (np.einsum("kmca,cia->kmci", seen_at, rows) + offset) / wz[..., None]  # (k, 3, c, 2)
         # d proj / d joint: (row - proj * depth) / w  -> (k, 3, c, 2, 3)
         dproj = (rows[None, None] - proj[..., None] * depth[None, None, :, None, :]) / wz[..., None, None]
         r = (proj - obs) * weight

@@ -141,7 +141,8 @@ class Pipeline:
         self._fundamental = fundamental(*self.params) if len(self.params) == 2 and self._pairs else None
         self._previous = np.full((len(MARKERS), 3), np.nan)  # each marker's last two-view 3D position
         self._age = np.full(len(MARKERS), np.inf)  # frames since then
-        self.lengths = SegmentLengths()
+        self.lengths = SegmentLengths()  # between the markers, for the checks on them
+        self.joint_lengths = SegmentLengths()  # between the joints the chain fit finds (a band is seen off its joint)
 
     def check_size(self, size: Sequence[int]) -> None:
         """Raise PipelineError unless the calibration is for cameras of ``size``."""
@@ -278,7 +279,8 @@ class Pipeline:
         confidence = np.where(np.isfinite(position[..., 0]), mean_conf * geometry, 0.0)
         if len(self.params) >= 2 and n:
             pinhole = np.stack([s.pinhole for s in states])  # type: ignore[misc]  # (n, c, 6, 2)
-            position = fit_chains(self.params, pinhole, position, self.lengths.lengths[1:].reshape(2, 2))
+            position = fit_chains(self.params, pinhole, position, self.joint_lengths.lengths[1:].reshape(2, 2))
+        self.joint_lengths.update(position, error)
         t1 = clock()
         t = np.asarray(times, dtype=np.float64)
         if np.any(np.diff(t) <= 0) or not np.isfinite(t).all():

@@ -18,6 +18,14 @@ its images) and takes the centroid of the pixels each marker shows. Then:
   calibration.
 
 Prints a Markdown table.
+
+With ``--bands``, it measures the coefficients of the elbow bands' model instead
+(:mod:`armcap.calibration.bands`): on sessions that no other benchmark uses
+(``slow`` and ``angle-check``, seeds 20-22, proportions up to 8% off,
+poses up to 5 degrees off), ``armcap process`` with the true cameras, then
+the least squares fit of each elbow band's tracked point minus its joint's
+true image point (where within 12 px) to the model's two terms, with the
+RMS before and after.
 """
 
 from __future__ import annotations
@@ -29,21 +37,19 @@ import sys
 import tempfile
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-from common import load_motion, session_info, simulated  # noqa: E402
+from common import OUT, load_motion, session_info, simulated  # noqa: E402
 
+from armcap.calibration.bands import band_terms  # noqa: E402
 from armcap.calibration.camera import Camera  # noqa: E402
 from armcap.calibration.file import Calibration, CameraCalibration, now_iso, save_calibration  # noqa: E402
 from armcap.cli import main as armcap  # noqa: E402
 from armcap.evaluate import pose_errors  # noqa: E402
-from armcap.markers import MARKERS  # noqa: E402
+from armcap.markers import CHAINS, MARKERS  # noqa: E402
 from armcap.sim import Session  # noqa: E402
-from armcap.sim.body import primitives  # noqa: E402
-from armcap.sim.render import Renderer  # noqa: E402
 
 CAMERAS = ("left", "right")
 
@@ -59,33 +65,84 @@ def true_calibration(info: dict) -> Calibration:
     return Calibration(cameras=cams, created=now_iso(), method="simulator")
 
 
-def visible_centroids(session: Session, frames: np.ndarray) -> np.ndarray:
-    """(f, 2, 6, 2) float: centre (corner-origin px) of the pixels each marker shows, nan under 20 px."""
-    renderers = [Renderer(cam, None, session._desk, step=1, props=session.script.props) for cam in session.cameras]
-    out = np.full((len(frames), 2, len(MARKERS), 2), np.nan)
-    for n, i in enumerate(frames):
-        prims = primitives(session.performer, session._skeleton[i], session._rgb)
-        for c, r in enumerate(renderers):
-            ids, _ = r.ids(prims)
-            shown = cv2.remap((ids.astype(np.int16) + 3).astype(np.uint8), r.map1, r.map2, cv2.INTER_NEAREST)
-            for m in range(len(MARKERS)):
-                ys, xs = np.nonzero(shown == m + 3)
-                if len(xs) > 20:
-                    out[n, c, m] = (xs.mean() + 0.5, ys.mean() + 0.5)
-    return out
+#: The sessions the bands' coefficients are measured on: (scenario, seed), none that a benchmark scores.
+BAND_SESSIONS = tuple((scenario, seed) for scenario in ("slow", "angle-check") for seed in (20, 21, 22))
+
+
+def band_rows(cams: list[Camera], joints: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The least-squares rows of the elbow bands' coefficients.
+
+    Args:
+        cams: the true cameras (body units).
+        joints : (f, 6, 3) float, the true joints.
+        offset : (f, c, 6, 2) float, where the tracker saw each marker minus its joint's true image
+            point, nan where it is not counted.
+
+    Returns:
+        the design (r, terms) and the observed offsets (r,), px.
+    """
+    centres = np.stack([cam.centre for cam in cams])
+    design, observed = [], []
+    for chain in CHAINS:
+        terms = band_terms(joints[:, list(chain)], centres)  # (f, c, j, 3)
+        elbow = chain[1]
+        for k, cam in enumerate(cams):
+            at = cam.project(joints[:, elbow])
+            cols = [cam.project(joints[:, elbow] + terms[:, k, j]) - at for j in range(terms.shape[2])]
+            ok = np.isfinite(offset[:, k, elbow]).all(axis=1)
+            design.append(np.stack(cols, axis=-1)[ok].reshape(-1, terms.shape[2]))
+            observed.append(offset[ok, k, elbow].reshape(-1))
+    return np.concatenate(design), np.concatenate(observed)
+
+
+def fit_bands() -> None:
+    """Print the bands' coefficients measured on :data:`BAND_SESSIONS` (tracked with the true cameras)."""
+    from armcap.sim import write_session
+
+    design, observed = [], []
+    for scenario, seed in BAND_SESSIONS:
+        folder = OUT / f"{scenario}-bands-s{seed}"
+        if not (folder / "session.json").exists():
+            write_session(folder, scenario=scenario, seed=seed, proportion=0.08, pose_jitter=5.0)
+        info = session_info(folder)
+        truth = np.load(folder / "truth.npz")
+        calib = true_calibration(info)
+        with tempfile.TemporaryDirectory() as tmp:
+            path, motion = Path(tmp) / "true.json", Path(tmp) / "motion.jsonl"
+            save_calibration(path, calib)
+            assert armcap(["process", "--left", str(folder / "left.mp4"), "--right", str(folder / "right.mp4"),
+                           "--colors", str(folder / "colors.json"), "--calibration", str(path),
+                           "--out", str(motion)]) == 0
+            image, _, _ = load_motion(motion)
+        offset = image - truth["image"]
+        counted = truth["visible"].astype(bool) & (np.linalg.norm(offset, axis=-1) < 12.0)  # on its own marker
+        offset[~counted] = np.nan
+        d, o = band_rows([c.camera for c in calib.cameras], truth["points3d"], offset)
+        design.append(d)
+        observed.append(o)
+    a, b = np.concatenate(design), np.concatenate(observed)
+    coef = np.linalg.lstsq(a, b, rcond=None)[0]
+    before, after = np.sqrt(np.mean(b ** 2)), np.sqrt(np.mean((b - a @ coef) ** 2))
+    print(f"ELBOW = [{', '.join(f'{v:.2f}' for v in coef)}]: tracked - joint {before:.2f} -> {after:.2f} px RMS "
+          f"over {len(b) // 2} views")
+    print(json.dumps({"elbow": {"coefficients": coef.tolist(), "rms_px": [before, after]}}))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--step", type=int, default=5, help="every this many frames of the free motion")
+    ap.add_argument("--bands", action="store_true", help="measure the coefficients of the bands' model instead")
     args = ap.parse_args()
+    if args.bands:
+        fit_bands()
+        return
     folder = simulated("slow", args.seed)
     info = session_info(folder)
     truth = np.load(folder / "truth.npz")
     start, end = info["motion_range"]
     frames = np.arange(start, end, args.step)
-    centroids = visible_centroids(Session("slow", seed=args.seed), frames)
+    centroids = Session("slow", seed=args.seed).marker_centroids(frames)
     with tempfile.TemporaryDirectory() as tmp:
         calib, motion = Path(tmp) / "true.json", Path(tmp) / "motion.jsonl"
         save_calibration(calib, true_calibration(info))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from armcap.calibration.bands import seen_points
+from armcap.calibration.dlt import camera_centre
 from armcap.calibration.triangulate import project_all, triangulate
 from armcap.fit import LENGTH_SIGMA, fit_chains
 from armcap.markers import CHAINS
@@ -19,14 +21,16 @@ def _lengths(x: np.ndarray) -> np.ndarray:
 
 
 def _views(params: np.ndarray, x: np.ndarray) -> np.ndarray:
-    return project_all(params, x)[None]  # (1, c, 6, 2)
+    """(1, c, 6, 2): each camera's view of joints ``x``, the bands where that camera sees them."""
+    seen = seen_points(x[None], np.stack([camera_centre(p) for p in params]))[0]  # (c, 6, 3)
+    return np.stack([project_all(p[None], at)[0] for p, at in zip(params, seen)])[None]
 
 
 def test_exact_views_and_lengths_fit_the_truth_from_a_poor_start(stereo_dlt: np.ndarray) -> None:
     params = stereo_dlt
     start = BODY + np.random.default_rng(1).normal(0.0, 4.0, BODY.shape)
     fitted = fit_chains(params, _views(params, BODY), start[None], _lengths(BODY))
-    np.testing.assert_allclose(fitted[0], BODY, atol=1e-3)
+    np.testing.assert_allclose(fitted[0], BODY, atol=0.05)  # the bands' shifts are held within each step
 
 
 def test_a_view_off_the_joint_moves_the_joint_less_than_triangulation_does(stereo_dlt: np.ndarray) -> None:
@@ -60,6 +64,17 @@ def test_one_view_of_a_marker_is_enough_and_no_view_leaves_the_arm_alone(stereo_
     np.testing.assert_allclose(fitted[[3, 4, 5]], BODY[[3, 4, 5]], atol=1e-3)
     np.testing.assert_array_equal(fitted[[1, 2]], start[[1, 2]])  # the right arm: unchanged
     assert np.isnan(fitted[0]).all()
+
+
+def test_bands_seen_off_their_joints_are_fitted_back_onto_them(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
+    image = _views(params, BODY)
+    assert np.abs(image - project_all(params, BODY)[None]).max() > 3.0  # the bands are seen pixels away
+    start, _, _ = triangulate(params, image[0])
+    fitted = fit_chains(params, image, start[None], _lengths(BODY))[0]
+    np.testing.assert_allclose(fitted, BODY, atol=0.05)
+    joint_blind = fit_chains(params, image, start[None], _lengths(BODY), bands=False)[0]
+    assert np.abs(joint_blind - BODY).max() > 2.0
 
 
 def test_bad_shapes_raise(stereo_dlt: np.ndarray) -> None:

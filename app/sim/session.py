@@ -17,7 +17,9 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Callable, Mapping
 
+import cv2
 import numpy as np
+import numpy.typing as npt
 
 from ..markers import MARKERS, REFERENCE_COLOURS, parse_colour
 from ..types import BoolArray, FloatArray, Image
@@ -253,6 +255,34 @@ class Session:
                 self._visible[i, c] = inside & (seen >= VISIBLE_FRACTION * np.maximum(full, 1)) & (full > 0)
             self._visible_done[i] = True
         return self._visible[i]
+
+    def marker_centroids(self, frames: npt.ArrayLike) -> FloatArray:
+        """Where the centre of what each camera shows of each marker lies, full resolution.
+
+        The marker ID buffer of the same solids, occlusion and lens
+        distortion as the images, without noise or blur: what no colour
+        tracker can see past.
+
+        Args:
+            frames : (f,) int, frame indices.
+
+        Returns:
+            (f, 2, 6, 2) float: centroid (corner-origin px) of the pixels each
+            marker shows, nan where it shows 20 or fewer.
+        """
+        idx = np.asarray(frames, dtype=np.intp).ravel()
+        renderers = [Renderer(cam, None, self._desk, step=1, props=self.script.props) for cam in self.cameras]
+        out = np.full((len(idx), len(renderers), len(MARKERS), 2), np.nan)
+        for n, i in enumerate(idx):
+            prims = primitives(self.performer, self._skeleton[self._check(int(i))], self._rgb)
+            for c, r in enumerate(renderers):
+                ids, _ = r.ids(prims)
+                shown = cv2.remap((ids.astype(np.int16) + 3).astype(np.uint8), r.map1, r.map2, cv2.INTER_NEAREST)
+                for m in range(len(MARKERS)):
+                    ys, xs = np.nonzero(shown == m + 3)
+                    if len(xs) > 20:
+                        out[n, c, m] = (xs.mean() + 0.5, ys.mean() + 0.5)
+        return out
 
     def _all_visible(self) -> BoolArray:
         for i in np.flatnonzero(~self._visible_done):
