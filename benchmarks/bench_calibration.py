@@ -22,8 +22,12 @@ with each calibration; then, against the simulator's truth:
 Each figure is given twice: through the whole pipeline (tracked markers),
 and with the simulator's true (distorted) image points triangulated through
 the same calibration, which leaves only the calibration's own error (the
-tracker's, 2-4 px on the bands, is the rest). ``--ideal-only`` recomputes
-the second from the calibration files a previous run left.
+tracker's, 2-4 px on the bands, is the rest). For ``slow`` the second also
+says how far the body frame is turned (the rotation that best takes those
+arm directions onto the true ones) and how far the held poses alone turn it
+(the frame found from the true joints of the poses' frames: the poses are
+held up to 5 degrees off). ``--ideal-only`` recomputes the second from the
+calibration files a previous run left.
 """
 
 from __future__ import annotations
@@ -108,7 +112,32 @@ def ideal(scenario: str, seed: int, label: str) -> dict:
     position = ideal_positions(folder / f"calibration-{label}.json", truth)
     if scenario == "angle-check":
         return angle_errors(position, truth)
-    return pose_errors(position[start:end], truth["points3d"][start:end]).summary()
+    out = pose_errors(position[start:end], truth["points3d"][start:end]).summary()
+    out["frame_turn"] = frame_turn(position[start:end], truth["points3d"][start:end])
+    return out
+
+
+def frame_turn(position: np.ndarray, truth: np.ndarray) -> float:
+    """Degrees: the rotation that best takes the arm directions of ``position`` onto the truth's."""
+    from armcap.calibration.similarity import kabsch
+    from armcap.evaluate import segments
+
+    a, b = segments(position).reshape(-1, 3), segments(truth).reshape(-1, 3)
+    ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
+    a, b = (v[ok] / np.linalg.norm(v[ok], axis=1, keepdims=True) for v in (a, b))
+    q = kabsch(a, b)
+    return float(np.degrees(np.arccos(np.clip((np.trace(q) - 1.0) / 2.0, -1.0, 1.0))))
+
+
+def poses_turn(scenario: str, seed: int) -> float:
+    """Degrees: how far the body frame turns when found from the true joints of the poses as held."""
+    from armcap.calibration.poses import POSE_TARGETS
+    from armcap.calibration.similarity import body_similarity
+
+    folder = session(scenario, seed)
+    held = np.load(folder / "truth.npz")["points3d"][session_info(folder)["pose_frames"]]
+    _, q, _ = body_similarity(held, POSE_TARGETS)
+    return float(np.degrees(np.arccos(np.clip((np.trace(q) - 1.0) / 2.0, -1.0, 1.0))))
 
 
 def run(scenario: str, seed: int) -> dict:
@@ -189,15 +218,17 @@ def main() -> None:
 def print_ideal(slow: list[dict], angle: list[dict]) -> None:
     """The calibration-only table (true image points); pose-only DLT / refined."""
     print("\ncalibration alone (true image points through each calibration); pose-only DLT / refined:")
-    print("| session | direction median | direction p95 | angle error at 90 | angle error at 180 |")
-    print("| --- | --- | --- | --- | --- |")
+    print("| session | direction median | direction p95 | body frame turned | from the held poses alone | "
+          "angle error at 90 | angle error at 180 |")
+    print("| --- | --- | --- | --- | --- | --- | --- |")
     for r in slow:
         d, f = r["dlt_ideal"], r["refined_ideal"]
         print(f"| slow s{r['seed']} | {d['direction_median']:.2f} / {f['direction_median']:.2f} deg | "
-              f"{d['direction_p95']:.2f} / {f['direction_p95']:.2f} deg | | |")
+              f"{d['direction_p95']:.2f} / {f['direction_p95']:.2f} deg | "
+              f"{d['frame_turn']:.2f} / {f['frame_turn']:.2f} deg | {poses_turn('slow', r['seed']):.2f} deg | | |")
     for r in angle:
         d, f = r["dlt_ideal"], r["refined_ideal"]
-        print(f"| angle-check s{r['seed']} | | | {d['angle_90']:.2f} / {f['angle_90']:.2f} deg | "
+        print(f"| angle-check s{r['seed']} | | | | | {d['angle_90']:.2f} / {f['angle_90']:.2f} deg | "
               f"{d['angle_180']:.2f} / {f['angle_180']:.2f} deg |")
     for label in ("dlt", "refined"):
         k = f"{label}_ideal"
