@@ -21,9 +21,10 @@ elbow to the camera: the outside facing a camera shows less of the shift).
 A straight arm's band, a shoulder band and a glove are taken at their
 joints: what the cameras see of those is off by amounts that depend on the
 view and that the calibration's bundle adjustment takes into its cameras
-(a model of them in the chain fit made the free motion's directions worse:
-``bench_calibration.py``'s slow seed 2, median 2.18 -> 3.38 degrees, and in
-the adjustment too it moved the focal lengths 10% off). The coefficients,
+(a model of them, tried and not kept, made the free motion's directions
+worse in the chain fit: on ``bench_calibration.py``'s slow seed 2 session,
+median 2.18 -> 3.38 degrees; inside the adjustment too, it moved the focal
+lengths up to 12% off). The coefficients,
 :data:`ELBOW`, are what bands of 5 cm radius on an average arm give: the
 least squares fit of each elbow band's tracked point minus its joint's true
 image point, on simulated sessions no benchmark scores
@@ -75,7 +76,8 @@ def band_terms(chain: npt.ArrayLike, centres: npt.ArrayLike) -> FloatArray:
     u, f = _unit(x[:, 0, None] - elbow), _unit(x[:, 2, None] - elbow)
     out, bend = -_unit(u + f), 1.0 + np.sum(u * f, axis=-1, keepdims=True)
     facing = np.sum(out * _unit(cam[None] - elbow), axis=-1, keepdims=True)  # (k, c, 1)
-    return np.stack([bend * out + 0.0 * facing, bend * facing * out], axis=2)
+    outside = np.broadcast_to(bend * out, facing.shape[:2] + (3,))  # the same for every camera
+    return np.stack([outside, bend * facing * out], axis=2)
 
 
 def band_shift(chain: npt.ArrayLike, centres: npt.ArrayLike) -> FloatArray:
