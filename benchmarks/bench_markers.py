@@ -65,6 +65,18 @@ def true_calibration(info: dict) -> Calibration:
     return Calibration(cameras=cams, created=now_iso(), method="simulator")
 
 
+def process_true(folder: Path, calib: Calibration) -> tuple[np.ndarray, np.ndarray]:
+    """``armcap process`` of a session folder through ``calib``: image (n, 2, 6, 2) and position (n, 6, 3)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path, motion = Path(tmp) / "true.json", Path(tmp) / "motion.jsonl"
+        save_calibration(path, calib)
+        assert armcap(["process", "--left", str(folder / "left.mp4"), "--right", str(folder / "right.mp4"),
+                       "--colors", str(folder / "colors.json"), "--calibration", str(path),
+                       "--out", str(motion)]) == 0
+        image, position, _ = load_motion(motion)
+    return image, position
+
+
 #: The sessions the bands' coefficients are measured on: (scenario, seed), none that a benchmark scores.
 BAND_SESSIONS = tuple((scenario, seed) for scenario in ("slow", "angle-check") for seed in (20, 21, 22))
 
@@ -107,13 +119,7 @@ def fit_bands() -> None:
         info = session_info(folder)
         truth = np.load(folder / "truth.npz")
         calib = true_calibration(info)
-        with tempfile.TemporaryDirectory() as tmp:
-            path, motion = Path(tmp) / "true.json", Path(tmp) / "motion.jsonl"
-            save_calibration(path, calib)
-            assert armcap(["process", "--left", str(folder / "left.mp4"), "--right", str(folder / "right.mp4"),
-                           "--colors", str(folder / "colors.json"), "--calibration", str(path),
-                           "--out", str(motion)]) == 0
-            image, _, _ = load_motion(motion)
+        image, _ = process_true(folder, calib)
         offset = image - truth["image"]
         counted = truth["visible"].astype(bool) & (np.linalg.norm(offset, axis=-1) < 12.0)  # on its own marker
         offset[~counted] = np.nan
@@ -143,13 +149,7 @@ def main() -> None:
     start, end = info["motion_range"]
     frames = np.arange(start, end, args.step)
     centroids = Session("slow", seed=args.seed).marker_centroids(frames)
-    with tempfile.TemporaryDirectory() as tmp:
-        calib, motion = Path(tmp) / "true.json", Path(tmp) / "motion.jsonl"
-        save_calibration(calib, true_calibration(info))
-        assert armcap(["process", "--left", str(folder / "left.mp4"), "--right", str(folder / "right.mp4"),
-                       "--colors", str(folder / "colors.json"), "--calibration", str(calib),
-                       "--out", str(motion)]) == 0
-        image, position, _ = load_motion(motion)
+    image, position = process_true(folder, true_calibration(info))
     joint = truth["image"][frames]
     seen = truth["visible"][frames].astype(bool) & np.isfinite(centroids[..., 0]) & np.isfinite(image[frames][..., 0])
     print(f"slow seed {args.seed}, {len(frames)} frames of free motion; px, mean (x, y) and sd (x, y)\n")
