@@ -29,6 +29,9 @@ def _views(params: np.ndarray, x: np.ndarray) -> np.ndarray:
 def test_exact_views_and_lengths_fit_the_truth_from_a_poor_start(stereo_dlt: np.ndarray) -> None:
     params = stereo_dlt
     start = BODY + np.random.default_rng(1).normal(0.0, 4.0, BODY.shape)
+    at_joints = project_all(params, BODY)[None]  # the solver alone: every view at its joint
+    fitted = fit_chains(params, at_joints, start[None], _lengths(BODY), bands=False)
+    np.testing.assert_allclose(fitted[0], BODY, atol=1e-3)
     fitted = fit_chains(params, _views(params, BODY), start[None], _lengths(BODY))
     np.testing.assert_allclose(fitted[0], BODY, atol=0.05)  # the bands' shifts are held within each step
 
