@@ -14,7 +14,11 @@ measured a percent long would force a straight arm to bend: at 145 units
 from shoulder to hand, 1.5 units too much in the forearm is a 17 degree bend.
 A bent elbow's band is seen toward the outside of the bend
 (:mod:`armcap.calibration.bands`): each view of it is compared with where
-that camera sees it, so the fit returns the joint. The
+that camera sees it, so the fit returns the joint. A view of a marker
+that shows little of itself (an elbow behind its glove, a shoulder behind a
+punching arm: the tracker still finds the sliver left, some pixels off) counts
+for less: its sigma grows as its blob shrinks below :data:`SHOWN_FULL` of
+its T-pose area (:func:`view_weight`). The
 triangulated positions start the fit; an arm with a marker that no
 camera sees is left as it is. Views on the wrong spot are not this module's
 business: :func:`armcap.identity.wrong_views` has dropped them before.
@@ -32,21 +36,41 @@ from .calibration.dlt import camera_centre
 from .markers import CHAINS
 from .types import FloatArray, check_shape
 
-__all__ = ["LENGTH_SIGMA", "SIGMA", "fit_chains"]
+__all__ = ["LENGTH_SIGMA", "SHOWN_FULL", "SIGMA", "fit_chains", "view_weight"]
 
 #: Image noise of each kind of marker, px, in chain order (shoulder band, elbow band, glove).
 SIGMA: FloatArray = np.array([1.5, 1.5, 1.0])
 SIGMA.setflags(write=False)
 #: How far (body units) a segment may be from its measured length, one sigma.
 LENGTH_SIGMA = 3.0
+#: A view whose blob has at least this fraction of its T-pose area counts in full ...
+SHOWN_FULL = 0.7
+#: ... and one that shows less, down to this factor (its sigma times up to 10).
+SHOWN_FLOOR = 0.1
 #: Gauss-Newton iterations.
 ITERATIONS = 4
 #: Levenberg damping, relative to the normal matrix's diagonal.
 DAMPING = 1e-3
 
 
+def view_weight(shown: npt.ArrayLike) -> FloatArray:
+    """How much a view counts, from how much of its marker it shows.
+
+    Args:
+        shown : (...) float, each view's blob area against its T-pose area
+            (:attr:`armcap.tracker.TrackState.shown`), nan where unknown.
+
+    Returns:
+        (...) float in [:data:`SHOWN_FLOOR`, 1], the factor on the view's
+        weighted residual (1 where unknown).
+    """
+    s = np.asarray(shown, dtype=np.float64)
+    return np.where(np.isnan(s), 1.0, np.clip(s / SHOWN_FULL, SHOWN_FLOOR, 1.0))
+
+
 def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayLike,
-               lengths: npt.ArrayLike, sigma: npt.ArrayLike = SIGMA, bands: bool = True) -> FloatArray:
+               lengths: npt.ArrayLike, sigma: npt.ArrayLike = SIGMA, bands: bool = True,
+               shown: npt.ArrayLike | None = None) -> FloatArray:
     """Fit both arms of every frame as near-rigid two-segment chains.
 
     Args:
@@ -60,6 +84,8 @@ def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayL
         sigma : (3,) float, image noise of shoulder, elbow and hand, px.
         bands: whether an elbow band's views are where each camera sees it
             (:mod:`armcap.calibration.bands`) rather than at its joint.
+        shown : (n, c, 6) float, how much of its marker each view shows
+            (:func:`view_weight`), or None (every view in full).
 
     Returns:
         (n, 6, 3) float: the fitted positions; unchanged for an arm with a
@@ -77,22 +103,25 @@ def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayL
     check_shape(im, (None, c, 6, 2), "image")
     check_shape(x, (im.shape[0], 6, 3), "position")
     check_shape(seg, (len(CHAINS), 2), "lengths")
+    factor = np.ones(im.shape[:3]) if shown is None else view_weight(shown)
+    check_shape(factor, im.shape[:3], "shown")
     w_sigma = 1.0 / np.asarray(sigma, dtype=np.float64)
     chains = np.asarray(CHAINS)  # (2, 3) marker indices: shoulder, elbow, hand
     n = x.shape[0]
     pts = x[:, chains].reshape(n * len(CHAINS), 3, 3)  # (a, 3 markers, 3)
     obs = im[:, :, chains].transpose(0, 2, 3, 1, 4).reshape(n * len(CHAINS), 3, c, 2)  # (a, marker, camera, 2)
     length = np.tile(seg, (n, 1))  # (a, 2)
+    factor = factor[:, :, chains].transpose(0, 2, 3, 1).reshape(n * len(CHAINS), 3, c)  # (a, marker, camera)
     views = np.isfinite(obs).all(axis=3)  # (a, 3, c)
     ok = np.isfinite(pts).all(axis=(1, 2)) & views.any(axis=2).all(axis=1) & (views.sum(axis=(1, 2)) >= 4)
     if not ok.any():
         return x
-    joints, obs, length = pts[ok].copy(), obs[ok], length[ok]
+    joints, obs, length, factor = pts[ok].copy(), obs[ok], length[ok], factor[ok]
     seen = views[ok]
     obs = np.where(seen[..., None], obs, 0.0)
     rows = np.stack([p[:, [0, 1, 2]], p[:, [4, 5, 6]]], axis=1)  # (c, 2, 3)
     offset, depth = p[:, [3, 7]], p[:, 8:11]  # (c, 2), (c, 3)
-    weight = np.where(seen, 1.0, 0.0)[..., None] * w_sigma[None, :, None, None]  # (k, 3, c, 1)
+    weight = np.where(seen, factor, 0.0)[..., None] * w_sigma[None, :, None, None]  # (k, 3, c, 1)
     k = len(joints)
     centres = np.stack([camera_centre(q) for q in p])
     shift = np.zeros((k, 3, c, 3))

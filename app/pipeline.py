@@ -19,7 +19,7 @@ from .calibration.poses import average_pose_points, calibrate_poses
 from .calibration.triangulate import confidence_from_error, project_all, triangulate
 from .chains import SegmentLengths, implausible, place_single_view
 from .errors import ArmcapError
-from .fit import fit_chains
+from .fit import fit_chains, view_weight
 from .identity import find_swaps, fundamental, locate, nearer_twins, wrong_views
 from .markers import MARKERS, RGB
 from .hold import BACK, EASE, HOLD, PoseHold
@@ -201,7 +201,7 @@ class Pipeline:
                                self.lengths.lengths, current=x)
             for camera, i, j in swaps:
                 self.tracker.swap(camera, i, j)
-                for arr in (state.points, state.confidence, state.lost, points):
+                for arr in (state.points, state.confidence, state.lost, state.shown, points):
                     arr[camera, [i, j]] = arr[camera, [j, i]]
             if swaps:
                 x, err, _ = triangulate(self.params, points)
@@ -210,7 +210,7 @@ class Pipeline:
         if wrong.any():
             for camera, marker in zip(*np.nonzero(wrong)):
                 self.tracker.mark_lost(int(camera), int(marker))
-            state.points[wrong], state.confidence[wrong], state.lost[wrong] = np.nan, 0.0, True
+            state.points[wrong], state.confidence[wrong], state.lost[wrong], state.shown[wrong] = np.nan, 0.0, True, np.nan
             points[wrong] = np.nan
             x, err, _ = triangulate(self.params, points)
         self.lengths.update(x[None], err[None])
@@ -224,9 +224,10 @@ class Pipeline:
             for camera, a, b in hidden:
                 self.tracker.swap(camera, a, b)
                 self.tracker.mark_lost(camera, a)
-                for arr in (state.points, state.confidence, state.lost, points):
+                for arr in (state.points, state.confidence, state.lost, state.shown, points):
                     arr[camera, [a, b]] = arr[camera, [b, a]]
                 state.points[camera, a], state.confidence[camera, a], state.lost[camera, a] = np.nan, 0.0, True
+                state.shown[camera, a] = np.nan
                 points[camera, a] = np.nan
             x, err, _ = triangulate(self.params, points)
             x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
@@ -271,7 +272,9 @@ class Pipeline:
         n = image.shape[0]
         position = np.stack([s.position for s in states])  # type: ignore[misc]  # (n, 6, 3)
         error = np.stack([s.error for s in states])  # type: ignore[misc]  # (n, 6)
-        track_conf = np.stack([s.confidence for s in states])  # (n, c, 6)
+        part = np.stack([s.shown for s in states])  # (n, c, 6) how much of its marker each view shows
+        # A view of a marker that shows little of itself is less sure (armcap.fit.view_weight).
+        track_conf = np.stack([s.confidence for s in states]) * view_weight(part)  # (n, c, 6)
         seen = np.isfinite(image[..., 0])
         mean_conf = np.where(seen, track_conf, 0.0).sum(axis=1) / np.maximum(seen.sum(axis=1), 1)
         # Two views: the reprojection error says how well they agree; one view: half as sure.
@@ -279,7 +282,8 @@ class Pipeline:
         confidence = np.where(np.isfinite(position[..., 0]), mean_conf * geometry, 0.0)
         if len(self.params) >= 2 and n:
             pinhole = np.stack([s.pinhole for s in states])  # type: ignore[misc]  # (n, c, 6, 2)
-            position = fit_chains(self.params, pinhole, position, self.joint_lengths.lengths[1:].reshape(2, 2))
+            position = fit_chains(self.params, pinhole, position, self.joint_lengths.lengths[1:].reshape(2, 2),
+                                  shown=part)
         self.joint_lengths.update(position, error)
         t1 = clock()
         t = np.asarray(times, dtype=np.float64)

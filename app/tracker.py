@@ -102,6 +102,10 @@ class TrackState:
         points: ``(c, 6, 2) float`` marker estimates (eq. 5), nan where lost.
         confidence: ``(c, 6) float`` in [0, 1], 0 where lost.
         lost: ``(c, 6) bool``.
+        shown: ``(c, 6) float``, the area of each estimate's blob against its
+            marker's in the T-pose (a marker mostly hidden behind an arm
+            shows a quarter or less); nan where not measured (lost, or a
+            marker the refiner cannot see by hue).
         position: ``(6, 3) float`` body-frame positions, nan where unknown;
             None until the pipeline triangulates the frame.
         error: ``(6,) float`` their RMS reprojection errors, px (nan where a
@@ -113,6 +117,7 @@ class TrackState:
     points: FloatArray
     confidence: FloatArray
     lost: BoolArray
+    shown: FloatArray
     position: FloatArray | None = None
     error: FloatArray | None = None
     pinhole: FloatArray | None = None
@@ -184,6 +189,8 @@ class Tracker:
         self.last: FloatArray = np.full((k, 2), np.nan)  # last good estimate per filter
         self.points: FloatArray = np.full((k, 2), np.nan)
         self.confidence: FloatArray = np.zeros(k)
+        self.shown: FloatArray = np.full(k, np.nan)  # blob area against the T-pose's
+        self._tpose_area: FloatArray = np.full(k, np.nan)
         self.follow_light = bool(follow_light)
         self.light: LightingGain | None = None
         self._light_models(np.ones((self.n_cameras, 3)))
@@ -232,6 +239,10 @@ class Tracker:
         self.clutter = StaticClutter(self.model, imgs, found.reshape(self.n_cameras, N_MARKERS, 2))
         self.light = LightingGain(imgs)
         self._light_models(self.light.gain.copy())
+        for c, img in enumerate(imgs):
+            sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
+            _, area = self._refiners[c].refine(img, found[sl], self.marker_of[sl])
+            self._tpose_area[sl] = np.where(area > 0, area, np.nan)
 
     def _light_models(self, gains: FloatArray) -> None:
         """Each camera's colour model (and what is built on it) lit by its gain."""
@@ -332,6 +343,7 @@ class Tracker:
             points=self.points.reshape(c, N_MARKERS, 2).copy(),
             confidence=self.confidence.reshape(c, N_MARKERS).copy(),
             lost=self.lost.reshape(c, N_MARKERS).copy(),
+            shown=self.shown.reshape(c, N_MARKERS).copy(),
         )
 
     def _refine(self, imgs: list[Image]) -> None:
@@ -348,6 +360,8 @@ class Tracker:
             sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
             self.points[sl], area[sl] = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl])
             usable[sl] = self._refiners[c].usable[self.marker_of[sl]]
+        with np.errstate(invalid="ignore"):
+            self.shown[:] = np.where(usable & ~self.lost, area / self._tpose_area, np.nan)
         # A filter whose estimate has sat on no blob of its colour for a while follows
         # something else (the room under a changed light): it is lost, and recovery looks.
         self._off_blob = np.where(~self.lost & usable & (area == 0), self._off_blob + 1, 0)

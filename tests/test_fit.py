@@ -8,7 +8,7 @@ import pytest
 from armcap.calibration.bands import seen_points
 from armcap.calibration.dlt import camera_centre
 from armcap.calibration.triangulate import project_all, triangulate
-from armcap.fit import LENGTH_SIGMA, fit_chains
+from armcap.fit import LENGTH_SIGMA, SHOWN_FLOOR, SHOWN_FULL, fit_chains, view_weight
 from armcap.markers import CHAINS
 
 #: right_hand .. left_hand, body units; the left arm hangs straight down.
@@ -46,6 +46,25 @@ def test_a_view_off_the_joint_moves_the_joint_less_than_triangulation_does(stere
     np.testing.assert_allclose(_lengths(fitted), _lengths(BODY), atol=1.5 * LENGTH_SIGMA)  # held, softly
 
 
+def test_a_view_that_shows_little_of_its_marker_counts_for_less(stereo_dlt: np.ndarray) -> None:
+    params = stereo_dlt
+    image = _views(params, BODY)
+    image[0, 0, 1] += (8.0, 0.0)  # the right elbow mostly hidden in the left camera: the sliver left is 8 px off
+    start, _, _ = triangulate(params, image[0])
+    shown = np.ones((1, 2, 6))
+    full = fit_chains(params, image, start[None], _lengths(BODY), shown=shown)[0]
+    shown[0, 0, 1] = 0.2
+    sliver = fit_chains(params, image, start[None], _lengths(BODY), shown=shown)[0]
+    assert np.linalg.norm(sliver[1] - BODY[1]) < 0.5 * np.linalg.norm(full[1] - BODY[1])
+    unknown = fit_chains(params, image, start[None], _lengths(BODY), shown=np.full((1, 2, 6), np.nan))[0]
+    np.testing.assert_allclose(unknown, full)  # not measured: in full
+
+
+def test_view_weight_is_full_from_the_threshold_and_floored_below() -> None:
+    w = view_weight([np.nan, 2.0, SHOWN_FULL, SHOWN_FULL / 2, 0.0])
+    np.testing.assert_allclose(w, [1.0, 1.0, 1.0, 0.5, SHOWN_FLOOR])
+
+
 def test_a_straight_arm_stays_straight_when_its_lengths_are_measured_long(stereo_dlt: np.ndarray) -> None:
     params = stereo_dlt
     image = _views(params, BODY)  # the left arm hangs straight
@@ -81,6 +100,8 @@ def test_bands_seen_off_their_joints_are_fitted_back_onto_them(stereo_dlt: np.nd
 
 
 def test_bad_shapes_raise(stereo_dlt: np.ndarray) -> None:
+    with pytest.raises(ValueError, match="shown"):
+        fit_chains(stereo_dlt, _views(stereo_dlt, BODY), BODY[None], _lengths(BODY), shown=np.ones((1, 2, 5)))
     params = stereo_dlt
     with pytest.raises(ValueError, match="image"):
         fit_chains(params, np.zeros((1, 3, 6, 2)), BODY[None], _lengths(BODY))

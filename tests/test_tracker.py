@@ -107,9 +107,29 @@ def test_hidden_marker_is_lost_then_reacquired() -> None:
             assert np.all(np.isnan(state.points[:, hidden])), i
             assert np.all(state.confidence[:, hidden] == 0.0)
             assert np.all(state.lost[:, hidden])
+            assert np.all(np.isnan(state.shown[:, hidden]))
         elif i >= 53:  # re-acquired within a few frames of reappearing
             assert np.all(err < 6.0), (i, err)
             assert np.all(state.confidence[:, hidden] > 0.3)
+
+
+def test_shown_says_how_much_of_each_marker_its_blob_shows() -> None:
+    scene = Scene(3)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=3)
+    tracker.start(scene.frame(0))
+    for i in range(1, 30):
+        images = scene.frame(i)
+        covered = i >= 20
+        if covered:  # an arm in front of the right glove: only a cap of 20% of it is left
+            for cam, img in enumerate(images):
+                x, y = truth(i, cam)[5]
+                cv2.rectangle(img, (int(x) - 30, int(y) - 30), (int(x) + 10, int(y) + 30), (95, 105, 115), -1)
+        state = tracker.update(images)
+        assert np.all((state.shown[:, :5] > 0.8) & (state.shown[:, :5] < 1.25)), (i, state.shown)
+        if covered:
+            assert np.all(state.shown[:, 5] < 0.35), (i, state.shown)
+        else:
+            assert np.all(state.shown[:, 5] > 0.8), (i, state.shown)
 
 
 def test_shared_colour_is_not_reseeded_onto_its_twin() -> None:
