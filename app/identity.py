@@ -73,6 +73,10 @@ def epipolar_distance(f: FloatArray, left: npt.ArrayLike, right: npt.ArrayLike) 
 REJECT_PX = 12.0
 #: Body units of misfit that one body unit of distance from the last position weighs.
 DRIFT_WEIGHT = 0.2
+#: Of two views that disagree, one whose blob shows less than this fraction of its
+#: T-pose area, while the other shows more, is the wrong one: the sliver a limb in
+#: front leaves of a marker (:attr:`armcap.tracker.TrackState.shown`).
+SLIVER = 0.35
 #: A relabelling may move no marker farther than this (body units) from
 #: where it was a few frames before (a hand at 4 m/s moves about 35 a frame).
 MAX_STEP = 60.0
@@ -272,6 +276,7 @@ def wrong_views(
     lengths: FloatArray,
     reject_px: float = REJECT_PX,
     broken: npt.NDArray[np.bool_] | None = None,
+    shown: FloatArray | None = None,
 ) -> npt.NDArray[np.bool_]:
     """The views that disagree with the other camera, and with the body.
 
@@ -283,7 +288,10 @@ def wrong_views(
     wrong view is the one whose point misfits the body more (the segment
     lengths to the neighbours seen, plus :data:`DRIFT_WEIGHT` times its
     distance from the marker's last position). Without a neighbour seen,
-    it is the view farther from the projection of the last position.
+    it is the view farther from the projection of the last position. But
+    a view that shows only a sliver of its marker (:data:`SLIVER`) while
+    the other shows it is the wrong one, and it alone: a limb in front has
+    left that camera the edge of the marker, off its centre.
 
     Args:
         params : (2, 11) float, the two cameras' DLTs.
@@ -296,6 +304,8 @@ def wrong_views(
             breaks the body (:func:`armcap.chains.implausible`): the worse
             view goes too, and the other with it when it alone misfits by
             more than :data:`MISFIT` (both views on something else).
+        shown : (2, 6) float, how much of its marker each view shows
+            (:attr:`armcap.tracker.TrackState.shown`, nan = unknown), or None.
 
     Returns:
         (2, 6) bool, the views to drop.
@@ -313,6 +323,14 @@ def wrong_views(
     bad = np.flatnonzero(off)
     if not bad.size:
         return wrong
+    sliver = np.zeros_like(wrong)
+    if shown is not None:
+        check_shape(shown, points.shape[:2], "shown")
+        with np.errstate(invalid="ignore"):
+            sliver = (shown < SLIVER) & (shown[::-1] >= SLIVER)  # (2, 6): nan compares False
+    one = sliver[:, bad].any(axis=0)
+    wrong[:, bad[one]] = sliver[:, bad[one]]  # the sliver goes, and it alone
+    bad = bad[~one]
     current, _, _ = triangulate(params, points)
     current[bad] = np.nan
     centres, dirs = rays(params, points)

@@ -206,7 +206,8 @@ class Pipeline:
             if swaps:
                 x, err, _ = triangulate(self.params, points)
         broken = implausible(x, self.lengths.lengths)
-        wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths, broken=broken)
+        wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths, broken=broken,
+                            shown=state.shown)
         if wrong.any():
             for camera, marker in zip(*np.nonzero(wrong)):
                 self.tracker.mark_lost(int(camera), int(marker))

@@ -101,6 +101,31 @@ def test_a_view_on_something_else_is_the_one_dropped():
     assert not wrong_views(p, lone, err, np.full((6, 3), np.nan), NOMINAL).any()
 
 
+def test_of_two_views_that_disagree_the_sliver_goes():
+    """An elbow mostly hidden behind its glove in one camera: what is left of it there is the wrong view."""
+    from armcap.calibration.triangulate import triangulate
+    from armcap.identity import SLIVER, wrong_views
+
+    p = params()
+    body = POSE_TARGETS[3]
+    re = INDEX["right_elbow"]
+    uv = project(body)
+    uv[1, re] += [20.0, 25.0]  # the two views of the band disagree
+    uv[0, re] += [25.0, -10.0]
+    _, err, _ = triangulate(p, uv)
+    # Alone, the body decides: camera 1's view fits it worse.
+    assert wrong_views(p, uv, err, body, NOMINAL)[:, re].tolist() == [False, True]
+    for sliver_in in (0, 1):  # the view that shows a sliver of the band goes, whatever the body says
+        shown = np.ones((2, 6))
+        shown[sliver_in, re] = 0.5 * SLIVER
+        wrong = wrong_views(p, uv, err, body, NOMINAL, shown=shown)
+        assert np.flatnonzero(wrong[:, re]).tolist() == [sliver_in] and wrong.sum() == 1
+    shown[:, re] = 0.5 * SLIVER  # both slivers, or not measured: the body decides again
+    assert wrong_views(p, uv, err, body, NOMINAL, shown=shown)[:, re].tolist() == [False, True]
+    shown[:, re] = np.nan
+    assert wrong_views(p, uv, err, body, NOMINAL, shown=shown)[:, re].tolist() == [False, True]
+
+
 def test_a_pair_swapped_in_both_cameras_is_found_from_the_lengths():
     p = params()
     f = fundamental(*p)
