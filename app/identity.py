@@ -354,6 +354,49 @@ def wrong_views(
     return wrong
 
 
+#: Two same-coloured markers triangulated closer than this (body units, about 8 cm)
+#: are one: an elbow band and a shoulder band touching are farther apart.
+CROWDED = 20.0
+
+
+def crowded_twins(position: FloatArray, pairs: Sequence[tuple[int, int]], lengths: FloatArray,
+                  shown: FloatArray | None = None, gap: float = CROWDED) -> npt.NDArray[np.bool_]:
+    """The markers that sit on their same-coloured twin in 3D: their filters followed the twin.
+
+    Two bands cannot be closer than their own thickness, so two markers of
+    one colour triangulated within ``gap`` of each other are one marker,
+    followed by both markers' filters in both cameras (an elbow that passed
+    in front of its twin shoulder, whose filters stayed on the shoulder when
+    the elbow moved on). Their views agree, so the other checks do not see
+    it. The impostor is the one whose segments fit its chain worse
+    (:func:`armcap.chains.misfit`). A pair one of whose views shows only a
+    sliver of its marker (:data:`SLIVER`) is one band in front of the other,
+    not one followed twice, and is left alone.
+
+    Args:
+        position : (6, 3) float, triangulated markers, nan = unknown.
+        pairs: marker index pairs that share a colour.
+        lengths : (5,) float, the segment lengths (:data:`armcap.chains.SEGMENTS`).
+        shown : (c, 6) float, how much of its marker each view shows, or None.
+        gap: body units.
+
+    Returns:
+        (6,) bool, the impostors.
+    """
+    x = np.asarray(position, dtype=np.float64)
+    check_shape(x, (6, 3), "position")
+    out = np.zeros(6, bool)
+    for a, b in pairs:
+        if not np.linalg.norm(x[a] - x[b]) < gap:  # nan -> False
+            continue
+        if shown is not None and np.any(np.asarray(shown)[:, [a, b]] < SLIVER):
+            continue
+        fit = [float(misfit(m, x[m][None], x, lengths)[0]) for m in (a, b)]
+        if np.isfinite(fit).all():
+            out[(a, b)[int(np.argmax(fit))]] = True
+    return out
+
+
 #: Two blobs whose triangulation reprojects worse than this (px) are not one marker.
 LOCATE_PX = 8.0
 #: A located marker's segments miss their lengths by at most this on average (body units).

@@ -20,7 +20,7 @@ from .calibration.triangulate import confidence_from_error, project_all, triangu
 from .chains import SegmentLengths, implausible, place_single_view
 from .errors import ArmcapError
 from .fit import fit_chains, view_weight
-from .identity import find_swaps, fundamental, locate, nearer_twins, wrong_views
+from .identity import crowded_twins, find_swaps, fundamental, locate, nearer_twins, wrong_views
 from .markers import MARKERS, RGB
 from .hold import BACK, EASE, HOLD, PoseHold
 from .hold import REST_POSE as _ARM_REST
@@ -171,7 +171,8 @@ class Pipeline:
         swapped in one camera are put back (:func:`find_swaps`), a view that
         does not meet the other in 3D is dropped (:func:`wrong_views`), as is
         the worse view (or both) of a marker whose position breaks its segment
-        lengths (:func:`armcap.chains.implausible`), a marker one camera sees
+        lengths (:func:`armcap.chains.implausible`) or sits on its
+        same-coloured twin (:func:`crowded_twins`), a marker one camera sees
         is placed on its ray at its chain neighbour's distance
         (:mod:`armcap.chains`), a blob on which two same-coloured markers line
         up goes to the nearer one (:func:`nearer_twins`), and each lost filter
@@ -206,6 +207,8 @@ class Pipeline:
             if swaps:
                 x, err, _ = triangulate(self.params, points)
         broken = implausible(x, self.lengths.lengths)
+        if self._pairs:
+            broken |= crowded_twins(x, self._pairs, self.lengths.lengths, state.shown) & np.isfinite(points).all(axis=2).all(axis=0)
         wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths, broken=broken,
                             shown=state.shown)
         if wrong.any():

@@ -126,6 +126,25 @@ def test_of_two_views_that_disagree_the_sliver_goes():
     assert wrong_views(p, uv, err, body, NOMINAL, shown=shown)[:, re].tolist() == [False, True]
 
 
+def test_a_marker_on_its_twin_in_3d_is_the_one_that_misfits_its_chain():
+    """The left elbow's filters stayed on the right shoulder after the elbow passed in front of it."""
+    from armcap.identity import CROWDED, crowded_twins
+
+    body = POSE_TARGETS[3]
+    assert not crowded_twins(body, [(RS, LE)], NOMINAL).any()
+    x = body.copy()
+    x[LE] = body[RS] + [4.0, 3.0, 2.0]
+    assert np.flatnonzero(crowded_twins(x, [(RS, LE)], NOMINAL)).tolist() == [LE]
+    shown = np.ones((2, 6))
+    assert np.flatnonzero(crowded_twins(x, [(RS, LE)], NOMINAL, shown)).tolist() == [LE]
+    shown[1, RS] = 0.2  # camera 1 sees only a sliver of the shoulder: the elbow is in front of it
+    assert not crowded_twins(x, [(RS, LE)], NOMINAL, shown).any()
+    x[LE] = body[RS] + [CROWDED + 1.0, 0.0, 0.0]  # apart by more than two bands' thickness
+    assert not crowded_twins(x, [(RS, LE)], NOMINAL).any()
+    x[LE] = np.nan
+    assert not crowded_twins(x, [(RS, LE)], NOMINAL).any()
+
+
 def test_a_pair_swapped_in_both_cameras_is_found_from_the_lengths():
     p = params()
     f = fundamental(*p)
