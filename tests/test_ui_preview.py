@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 pytest.importorskip("pytestqt")
 
 from armcap.engine import Engine, simulator_session  # noqa: E402
+from armcap.fit import view_weight  # noqa: E402
 from armcap.markers import MARKERS, parse_colour  # noqa: E402
 from armcap.sources import SimulatorSource  # noqa: E402
 from armcap.ui.preview import PreviewWindow  # noqa: E402
@@ -38,6 +40,12 @@ def test_preview_draws_markers_particles_and_the_avatar(qtbot) -> None:
         avatar = window.avatar_view.grab().toImage()
         if SHOTS:
             window.grab().save(os.path.join(SHOTS, "preview.png"))
+    # A view that shows only a sliver of its marker gets a less sure ring.
+    sliver = snap.state.shown.copy()
+    sliver[0, 1] = 0.1
+    window.show_snapshot(dataclasses.replace(snap, state=dataclasses.replace(snap.state, shown=sliver)))
+    assert window.left._confidence[1] == pytest.approx(snap.state.confidence[0, 1] * view_weight(0.1))
+    assert window.left._confidence[1] < 0.2 * snap.state.confidence[0, 1]
     text = window.status.text()
     assert "tracking" in text and "markers" in text and "latency" in text and "VMC → 127.0.0.1:9" in text
     for c, image in enumerate(shots):

@@ -16,6 +16,7 @@ from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QFileDialog, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
 from ..engine import Engine, EngineStats, Snapshot
+from ..fit import view_weight
 from .avatar import Avatar, AvatarError
 from .avatar_view import AvatarView
 from .views import CameraView
@@ -164,7 +165,8 @@ class PreviewWindow(QWidget):
                 continue
             view.message = ""
             parts = snap.particles[c] if snap.particles is not None else None
-            view.set_frame(snap.images[c], state.points[c], state.confidence[c], parts)
+            # The ring says how sure the view is, less where it shows a sliver of its marker.
+            view.set_frame(snap.images[c], state.points[c], state.confidence[c] * view_weight(state.shown[c]), parts)
         if snap.result is not None:
             self.avatar_view.set_bones(snap.result.bones)
             self.avatar_view.caption = f"{snap.result.tracked}/6 markers in 3D"
