@@ -103,15 +103,17 @@ def _vmc_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mirror", action=argparse.BooleanOptionalAction, default=None, help="mirror left and right")
 
 
-def _smoothing(text: str) -> tuple[float, float]:
+def _smoothing(text: str) -> tuple[float, float] | None:
     from .smoothing import BETA
+    if text.strip().lower() == "off":
+        return None
     parts = text.split(",")
     try:
         values = [float(p) for p in parts]
     except ValueError:
         values = []
     if len(values) not in (1, 2) or not values[0] > 0 or not all(v >= 0 and v != float("inf") for v in values):
-        raise argparse.ArgumentTypeError(f"{text!r} is not MIN_CUTOFF[,BETA], e.g. 1.0 or 1.0,0.05 (Hz > 0, beta >= 0)")
+        raise argparse.ArgumentTypeError(f"{text!r} is not MIN_CUTOFF[,BETA] or off, e.g. 1.0 or 1.0,0.2 (Hz > 0, beta >= 0)")
     return values[0], values[1] if len(values) == 2 else BETA
 
 
@@ -128,15 +130,15 @@ def _seconds(text: str) -> float:
 def _pose_options(p: argparse.ArgumentParser) -> None:
     """How the arm rotations are solved, smoothed and held (armcap.solve, .smoothing, .hold)."""
     from .hold import EASE, HOLD
+    from .smoothing import BETA, MIN_CUTOFF
     p.add_argument("--arms", choices=("twist", "minimal"), default="twist",
                    help="arm solution: twist = whole rotation, elbow a hinge (default); "
                         "minimal = the paper's smallest rotations (eqs. 15-19), twist left free")
     p.add_argument("--shoulders", action="store_true",
                    help="also stream LeftShoulder/RightShoulder from the shoulder markers' rise and fall")
-    p.add_argument("--smooth", type=_smoothing, metavar="MIN_CUTOFF[,BETA]",
-                   help="One Euro filter on the 3D markers (off by default); MIN_CUTOFF in Hz, BETA per "
-                        "body unit (0.05); at 1.0,0.05 it lags arm motion by about 15 ms "
-                        "(18 ms at 100 units/s, 42 ms at 25; benchmarks/bench_solve.py)")
+    p.add_argument("--smooth", type=_smoothing, default=(MIN_CUTOFF, BETA), metavar="MIN_CUTOFF[,BETA]|off",
+                   help=f"One Euro filter on the 3D markers (default {MIN_CUTOFF:g},{BETA:g}; off turns it off); "
+                        "MIN_CUTOFF in Hz, BETA per body unit; its lag is measured by benchmarks/bench_solve.py")
     p.add_argument("--hold", type=_seconds, default=HOLD, metavar="SECONDS",
                    help=f"a lost arm holds its last pose this long ({HOLD:g})")
     p.add_argument("--ease", type=_seconds, default=EASE, metavar="SECONDS",

@@ -13,7 +13,7 @@ Windows. A profile lives in ``profiles/<name>/`` inside it: ``profile.json``
      "cameras": [{"source": 0, "width": 640, "height": 480, "fps": 30, "mjpg": true},
                  {"source": 1, ...}],
      "vmc": {"destinations": ["127.0.0.1:39539"], "receiver": "default"},
-     "smoothing": {"enabled": true, "min_cutoff": 1.0, "beta": 0.05},
+     "smoothing": {"enabled": true, "min_cutoff": 1.0, "beta": 0.2},
      "particles": {"particles": 1500, "sigma": 30.0}}
 
 A camera ``source`` is an index, a video file path, or ``"sim"``; ``receiver``
@@ -37,6 +37,7 @@ from .cameras import CameraConfig
 from .errors import ArmcapError
 from .files import check_version
 from .markers import RGB
+from .smoothing import BETA, MIN_CUTOFF
 
 if TYPE_CHECKING:
     from .calibration.file import Calibration
@@ -118,8 +119,8 @@ class SmoothingSettings:
     """
 
     enabled: bool = True
-    min_cutoff: float = 1.0
-    beta: float = 0.05
+    min_cutoff: float = MIN_CUTOFF
+    beta: float = BETA
 
 
 @dataclass
@@ -302,8 +303,8 @@ def profile_from_dict(data: object, source: str = "profile") -> Profile:
         raise ProfileError(f"{source}: smoothing.enabled must be true or false, got {enabled!r}")
     smoothing = SmoothingSettings(
         enabled=enabled,
-        min_cutoff=float(_number(sm.get("min_cutoff", 1.0), f"{source}: smoothing.min_cutoff")),
-        beta=float(_number(sm.get("beta", 0.05), f"{source}: smoothing.beta", positive=False)),
+        min_cutoff=float(_number(sm.get("min_cutoff", MIN_CUTOFF), f"{source}: smoothing.min_cutoff")),
+        beta=float(_number(sm.get("beta", BETA), f"{source}: smoothing.beta", positive=False)),
     )
     if smoothing.beta < 0:
         raise ProfileError(f"{source}: smoothing.beta must not be negative, got {smoothing.beta!r}")

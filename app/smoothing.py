@@ -18,10 +18,13 @@ solver then reads, the hinge plane included (rotations filtered one by one
 would smooth a parent and its child apart), and a lost marker simply
 restarts its own filter when it comes back (the pose hold covers the gap).
 
-``beta`` is in 1 / (body units): at ``beta = 0.05`` a hand moving at
-100 units/s (about 40 cm/s) gets a cutoff 5 Hz above ``min_cutoff``. The
-default setting's added latency is measured by ``benchmarks/bench_solve.py``
-(see docs/design.md); smoothing is off unless asked for.
+``beta`` is in 1 / (body units): at the default ``beta = 0.2`` a hand
+moving at 100 units/s (about 40 cm/s) gets a cutoff 20 Hz above
+``min_cutoff``. The default setting's added latency is measured by
+``benchmarks/bench_solve.py`` (see docs/design.md). It is on by default:
+on the simulator it takes the jitter out of a held arm (a straight arm read
+2.6-2.8 degrees bent, 2.3-2.5 with it) and lowers the direction p95 of
+fast motion, for a lag of a few milliseconds at speed.
 """
 
 from __future__ import annotations
@@ -33,7 +36,7 @@ from .errors import ArmcapError
 from .types import FloatArray
 
 #: The default setting of ``--smooth`` (Hz, 1 / body unit, Hz).
-MIN_CUTOFF, BETA, D_CUTOFF = 1.0, 0.05, 1.0
+MIN_CUTOFF, BETA, D_CUTOFF = 1.0, 0.2, 1.0
 
 
 class SmoothingError(ArmcapError):

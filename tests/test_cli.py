@@ -296,6 +296,19 @@ def test_unknown_command():
     assert_one_line_error(armcap("fly"), "invalid choice")
 
 
+def test_smoothing_is_on_by_default_and_off_turns_it_off():
+    import argparse
+
+    from armcap.cli import _pose_options, pose_settings
+    from armcap.smoothing import BETA, MIN_CUTOFF
+
+    parser = argparse.ArgumentParser()
+    _pose_options(parser)
+    assert pose_settings(parser.parse_args([]))["smoothing"] == (MIN_CUTOFF, BETA)
+    assert pose_settings(parser.parse_args(["--smooth", "off"]))["smoothing"] is None
+    assert pose_settings(parser.parse_args(["--smooth", "2"]))["smoothing"] == (2.0, BETA)
+
+
 @pytest.mark.parametrize("option, value", [("--smooth", "0"), ("--smooth", "1,x"), ("--smooth", "1,2,3"),
                                            ("--hold", "-1"), ("--ease", "inf"), ("--arms", "best")])
 def test_bad_pose_options(option, value, tmp_path):

@@ -116,4 +116,4 @@ def test_paths_and_pipeline_options(config):
     assert profile.calibration_file == config / "profiles" / "Desk" / "calibration.json"
     assert profile.colours_file.name == "colors.json"
     assert profile.pipeline_options() == {"particles": 800, "sigma": 25.0, "smoothing": None}
-    assert Profile("x").pipeline_options() == {"particles": 1500, "sigma": 30.0, "smoothing": (1.0, 0.05)}
+    assert Profile("x").pipeline_options() == {"particles": 1500, "sigma": 30.0, "smoothing": (1.0, 0.2)}

@@ -78,7 +78,7 @@ def test_calibration_lives_in_the_profile_folder(config):
     path = profile.save_calibration(calib)
     assert path == config / "profiles" / "Desk" / "calibration.json"
     assert profile.pipeline_options() == {"particles": 800, "sigma": 25.0, "smoothing": None}
-    assert Profile("x").pipeline_options()["smoothing"] == (1.0, 0.05)
+    assert Profile("x").pipeline_options()["smoothing"] == (1.0, 0.2)
     again = load_profile("Desk").load_calibration()
     assert [c.rms_px for c in again.cameras] == [0.4, 0.6]
 
