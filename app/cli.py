@@ -113,7 +113,8 @@ def _smoothing(text: str) -> tuple[float, float] | None:
     except ValueError:
         values = []
     if len(values) not in (1, 2) or not values[0] > 0 or not all(v >= 0 and v != float("inf") for v in values):
-        raise argparse.ArgumentTypeError(f"{text!r} is not MIN_CUTOFF[,BETA] or off, e.g. 1.0 or 1.0,0.2 (Hz > 0, beta >= 0)")
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not MIN_CUTOFF[,BETA] or off, e.g. 1.0 or 1.0,0.2 (Hz > 0, beta >= 0)")
     return values[0], values[1] if len(values) == 2 else BETA
 
 

@@ -208,13 +208,15 @@ class Pipeline:
                 x, err, _ = triangulate(self.params, points)
         broken = implausible(x, self.lengths.lengths)
         if self._pairs:
-            broken |= crowded_twins(x, self._pairs, self.lengths.lengths, state.shown) & np.isfinite(points).all(axis=2).all(axis=0)
+            both_seen = np.isfinite(points).all(axis=2).all(axis=0)
+            broken |= crowded_twins(x, self._pairs, self.lengths.lengths, state.shown) & both_seen
         wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths, broken=broken,
                             shown=state.shown)
         if wrong.any():
             for camera, marker in zip(*np.nonzero(wrong)):
                 self.tracker.mark_lost(int(camera), int(marker))
-            state.points[wrong], state.confidence[wrong], state.lost[wrong], state.shown[wrong] = np.nan, 0.0, True, np.nan
+            state.points[wrong], state.confidence[wrong], state.lost[wrong] = np.nan, 0.0, True
+            state.shown[wrong] = np.nan
             points[wrong] = np.nan
             x, err, _ = triangulate(self.params, points)
         self.lengths.update(x[None], err[None])
