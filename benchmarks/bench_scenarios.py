@@ -27,7 +27,9 @@ motion it falls back to ``--poses-only`` (the row says which). Scores:
 - 3D: upper-arm and forearm direction error median and 95th percentile and
   elbow-angle error median over the free motion (after the poses);
 - hidden reported: the fraction of hidden (track, frame)s for which the
-  motion file still has an image point (honest confidence: should be low).
+  motion file still has an image point (honest confidence: should be low);
+- confidence: the motion file's median confidence of the markers with a 3D
+  position, seen by both cameras / hidden from one / hidden from both.
 
 Prints a Markdown table (or JSON with ``--json``) and keeps every row run
 so far in benchmarks/out/scenarios.json (``--report`` prints them all).
@@ -89,7 +91,7 @@ def run(scenario: str, seed: int, seconds: float | None, calibrate_on: str = "sl
         calib, how = _CALIBRATED[source]
         how = f"{how} ({calibrate_on})"
         t1 = time.perf_counter()
-        image, position, _ = load_motion(process(folder, calib))
+        image, position, confidence = load_motion(process(folder, calib))
     except AssertionError as exc:
         return {"scenario": scenario, "seed": seed, "error": str(exc)}
     t2 = time.perf_counter()
@@ -99,6 +101,11 @@ def run(scenario: str, seed: int, seconds: float | None, calibrate_on: str = "sl
     out: dict = {"scenario": scenario, "seed": seed, "frames": int(len(image)), "calibration": how,
                  "calibrate_s": round(t1 - t0, 1), "process_s": round(t2 - t1, 1)}
     out.update(scenario_metrics(image, timage, visible, position[start:end], truth["points3d"][start:end]))
+    seen_by = visible.sum(axis=1)  # (n, 6) cameras that see each marker
+    placed = np.isfinite(position[..., 0])
+    for key, k in (("confidence_seen", 2), ("confidence_hidden_one", 1), ("confidence_hidden_both", 0)):
+        sel = placed & (seen_by == k)
+        out[key] = float(np.median(confidence[sel])) if sel.any() else float("nan")
     # where the worst happens, for whoever improves the tracker
     swaps = identity_swaps(image, timage, visible)
     if swaps.longest.max() > 0:
@@ -116,16 +123,21 @@ def _pct(x: float) -> str:
     return "-" if not np.isfinite(x) else f"{100 * x:.1f}%"
 
 
+def _conf(r: dict) -> str:
+    keys = ("confidence_seen", "confidence_hidden_one", "confidence_hidden_both")
+    return " / ".join("-" if not np.isfinite(r.get(k, np.nan)) else f"{r[k]:.2f}" for k in keys)
+
+
 def table(rows: list[dict]) -> str:
     """The Markdown table of the rows."""
     lines = ["| scenario | seed | calibration | worst within 15 px | tracks < 99% | longest swap, frames (own visible) | "
              "swaps > 5 frames (own visible) | "
              "max re-acquire (frames) | re-acquire > 5 | direction median | direction p95 | elbow median | "
-             "hidden reported |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+             "hidden reported | confidence: seen / hidden from one / from both |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['scenario']} | {r['seed']} | {r['error']} |" + " |" * 10)
+            lines.append(f"| {r['scenario']} | {r['seed']} | {r['error']} |" + " |" * 11)
             continue
         lines.append(
             f"| {r['scenario']} | {r['seed']} | {r['calibration']} | {_pct(r['within_worst'])} ({r['within_worst_track']}) | "
@@ -133,7 +145,7 @@ def table(rows: list[dict]) -> str:
             f"{r['swaps_long']} ({r['swaps_long_seen']}) | "
             f"{r['reacquire_max']} (of {r['reacquire_events']} returns) | {r['reacquire_late']} | "
             f"{r['direction_median']:.2f} deg | {r['direction_p95']:.2f} deg | {r['elbow_median']:.2f} deg | "
-            f"{_pct(r['hidden_reported'])} |")
+            f"{_pct(r['hidden_reported'])} | {_conf(r)} |")
     return "\n".join(lines)
 
 
