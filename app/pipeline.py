@@ -201,23 +201,17 @@ class Pipeline:
             swaps = find_swaps(self.params, self._fundamental, points, last, self._pairs,
                                self.lengths.lengths, current=x)
             for camera, i, j in swaps:
-                self.tracker.swap(camera, i, j)
-                for arr in (state.points, state.confidence, state.lost, state.shown, points):
-                    arr[camera, [i, j]] = arr[camera, [j, i]]
+                self._swap_views(state, points, camera, i, j)
             if swaps:
                 x, err, _ = triangulate(self.params, points)
         broken = implausible(x, self.lengths.lengths)
         if self._pairs:
-            both_seen = np.isfinite(points).all(axis=2).all(axis=0)
-            broken |= crowded_twins(x, self._pairs, self.lengths.lengths, state.shown) & both_seen
+            broken |= crowded_twins(x, self._pairs, self.lengths.lengths, state.shown)
         wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths, broken=broken,
                             shown=state.shown)
         if wrong.any():
             for camera, marker in zip(*np.nonzero(wrong)):
-                self.tracker.mark_lost(int(camera), int(marker))
-            state.points[wrong], state.confidence[wrong], state.lost[wrong] = np.nan, 0.0, True
-            state.shown[wrong] = np.nan
-            points[wrong] = np.nan
+                self._drop_view(state, points, int(camera), int(marker))
             x, err, _ = triangulate(self.params, points)
         self.lengths.update(x[None], err[None])
         known = np.isfinite(x[:, 0])
@@ -228,13 +222,8 @@ class Pipeline:
         hidden = nearer_twins(self.params, points, x, self._pairs) if self._pairs else []
         if hidden:  # a blob that two same-coloured markers line up on is the nearer one's
             for camera, a, b in hidden:
-                self.tracker.swap(camera, a, b)
-                self.tracker.mark_lost(camera, a)
-                for arr in (state.points, state.confidence, state.lost, state.shown, points):
-                    arr[camera, [a, b]] = arr[camera, [b, a]]
-                state.points[camera, a], state.confidence[camera, a], state.lost[camera, a] = np.nan, 0.0, True
-                state.shown[camera, a] = np.nan
-                points[camera, a] = np.nan
+                self._swap_views(state, points, camera, a, b)
+                self._drop_view(state, points, camera, a)
             x, err, _ = triangulate(self.params, points)
             x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
         err[placed] = np.nan
@@ -243,6 +232,19 @@ class Pipeline:
             expected[:, m] = self._locate(int(m), x)
         self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
         state.position, state.error, state.pinhole = x, err, points
+
+    def _swap_views(self, state: TrackState, points: FloatArray, camera: int, i: int, j: int) -> None:
+        """Markers ``i`` and ``j`` trade places in one camera: its filters, and this frame's views of them."""
+        self.tracker.swap(camera, i, j)
+        for arr in (state.points, state.confidence, state.lost, state.shown, points):
+            arr[camera, [i, j]] = arr[camera, [j, i]]
+
+    def _drop_view(self, state: TrackState, points: FloatArray, camera: int, marker: int) -> None:
+        """One camera's view of a marker is wrong: its filter is lost, and this frame has no view of it."""
+        self.tracker.mark_lost(camera, marker)
+        state.points[camera, marker], state.confidence[camera, marker] = np.nan, 0.0
+        state.lost[camera, marker], state.shown[camera, marker] = True, np.nan
+        points[camera, marker] = np.nan
 
     def _locate(self, marker: int, position: FloatArray) -> FloatArray:
         """Where the blobs put a marker both cameras lost: (c, 2) tracked pixels, nan if nowhere."""

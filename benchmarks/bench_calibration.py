@@ -125,8 +125,7 @@ def frame_turn(position: np.ndarray, truth: np.ndarray) -> float:
     a, b = segments(position).reshape(-1, 3), segments(truth).reshape(-1, 3)
     ok = np.isfinite(a).all(axis=1) & np.isfinite(b).all(axis=1)
     a, b = (v[ok] / np.linalg.norm(v[ok], axis=1, keepdims=True) for v in (a, b))
-    q = kabsch(a, b)
-    return float(np.degrees(np.arccos(np.clip((np.trace(q) - 1.0) / 2.0, -1.0, 1.0))))
+    return turn_degrees(kabsch(a, b))
 
 
 def poses_turn(scenario: str, seed: int) -> float:
@@ -137,6 +136,11 @@ def poses_turn(scenario: str, seed: int) -> float:
     folder = session(scenario, seed)
     held = np.load(folder / "truth.npz")["points3d"][session_info(folder)["pose_frames"]]
     _, q, _ = body_similarity(held, POSE_TARGETS)
+    return turn_degrees(q)
+
+
+def turn_degrees(q: np.ndarray) -> float:
+    """The angle of a (3, 3) rotation matrix, degrees."""
     return float(np.degrees(np.arccos(np.clip((np.trace(q) - 1.0) / 2.0, -1.0, 1.0))))
 
 
