@@ -36,7 +36,7 @@ from .calibration.dlt import camera_centre
 from .markers import CHAINS
 from .types import FloatArray, check_shape
 
-__all__ = ["LENGTH_SIGMA", "SHOWN_FULL", "SIGMA", "fit_chains", "view_weight"]
+__all__ = ["LENGTH_SIGMA", "SHOWN_FULL", "SIGMA", "fit_chains", "view_confidence", "view_weight"]
 
 #: Image noise of each kind of marker, px, in chain order (shoulder band, elbow band, glove).
 SIGMA: FloatArray = np.array([1.5, 1.5, 1.0])
@@ -66,6 +66,22 @@ def view_weight(shown: npt.ArrayLike) -> FloatArray:
     """
     s = np.asarray(shown, dtype=np.float64)
     return np.where(np.isnan(s), 1.0, np.clip(s / SHOWN_FULL, SHOWN_FLOOR, 1.0))
+
+
+def view_confidence(confidence: npt.ArrayLike, shown: npt.ArrayLike) -> FloatArray:
+    """How sure a view is: the tracker's confidence, less where it shows a sliver of its marker.
+
+    The one place the motion file's confidence, the preview's rings and the
+    wizard's rings come from.
+
+    Args:
+        confidence : (...) float, the tracker's confidence in [0, 1].
+        shown : (...) float, the same views' :attr:`armcap.tracker.TrackState.shown`.
+
+    Returns:
+        (...) float in [0, 1]: ``confidence`` times :func:`view_weight` of ``shown``.
+    """
+    return np.asarray(confidence, dtype=np.float64) * view_weight(shown)
 
 
 def fit_chains(params: npt.ArrayLike, image: npt.ArrayLike, position: npt.ArrayLike,

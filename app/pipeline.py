@@ -19,7 +19,7 @@ from .calibration.poses import average_pose_points, calibrate_poses
 from .calibration.triangulate import confidence_from_error, project_all, triangulate
 from .chains import SegmentLengths, implausible, place_single_view
 from .errors import ArmcapError
-from .fit import fit_chains, view_weight
+from .fit import fit_chains, view_confidence
 from .identity import crowded_twins, find_swaps, fundamental, locate, nearer_twins, wrong_views
 from .markers import MARKERS, RGB
 from .hold import BACK, EASE, HOLD, PoseHold
@@ -281,8 +281,8 @@ class Pipeline:
         position = np.stack([s.position for s in states])  # type: ignore[misc]  # (n, 6, 3)
         error = np.stack([s.error for s in states])  # type: ignore[misc]  # (n, 6)
         part = np.stack([s.shown for s in states])  # (n, c, 6) how much of its marker each view shows
-        # A view of a marker that shows little of itself is less sure (armcap.fit.view_weight).
-        track_conf = np.stack([s.confidence for s in states]) * view_weight(part)  # (n, c, 6)
+        # A view of a marker that shows little of itself is less sure (armcap.fit.view_confidence).
+        track_conf = view_confidence(np.stack([s.confidence for s in states]), part)  # (n, c, 6)
         seen = np.isfinite(image[..., 0])
         mean_conf = np.where(seen, track_conf, 0.0).sum(axis=1) / np.maximum(seen.sum(axis=1), 1)
         # Two views: the reprojection error says how well they agree; one view: half as sure.

@@ -8,7 +8,7 @@ import pytest
 from armcap.calibration.bands import seen_points
 from armcap.calibration.dlt import camera_centre
 from armcap.calibration.triangulate import project_all, triangulate
-from armcap.fit import LENGTH_SIGMA, SHOWN_FLOOR, SHOWN_FULL, fit_chains, view_weight
+from armcap.fit import LENGTH_SIGMA, SHOWN_FLOOR, SHOWN_FULL, fit_chains, view_confidence, view_weight
 from armcap.markers import CHAINS
 
 #: right_hand .. left_hand, body units; the left arm hangs straight down.
@@ -63,6 +63,12 @@ def test_a_view_that_shows_little_of_its_marker_counts_for_less(stereo_dlt: np.n
 def test_view_weight_is_full_from_the_threshold_and_floored_below() -> None:
     w = view_weight([np.nan, 2.0, SHOWN_FULL, SHOWN_FULL / 2, 0.0])
     np.testing.assert_allclose(w, [1.0, 1.0, 1.0, 0.5, SHOWN_FLOOR])
+
+
+def test_view_confidence_lowers_a_sliver_view_only() -> None:
+    conf = np.array([[0.9, 0.8, 0.0], [0.6, 1.0, 0.7]])
+    shown = np.array([[1.0, SHOWN_FULL / 4, np.nan], [np.nan, 0.0, SHOWN_FULL]])
+    np.testing.assert_allclose(view_confidence(conf, shown), [[0.9, 0.2, 0.0], [0.6, SHOWN_FLOOR, 0.7]])
 
 
 def test_a_straight_arm_stays_straight_when_its_lengths_are_measured_long(stereo_dlt: np.ndarray) -> None:

@@ -90,3 +90,21 @@ def test_show_snapshot_draws_each_snapshot_once(qtbot, monkeypatch) -> None:
     assert len(drawn) == 2 and drawn[0][0] is image
     show_snapshot((left, right), None, colours)
     assert drawn[2:] == [(None,), (None,)]
+
+
+def test_show_snapshot_rings_a_sliver_view_as_the_preview_does(qtbot) -> None:
+    from armcap.fit import view_confidence
+    from armcap.tracker import TrackState
+
+    page = ViewsPage(None, "views", "")  # type: ignore[arg-type]
+    qtbot.addWidget(page)
+    image = np.zeros((48, 64, 3), np.uint8)
+    points = np.tile(np.array([[10.0, 10.0]]), (2, 6, 1))
+    confidence = np.full((2, 6), 0.8)
+    shown = np.ones((2, 6))
+    shown[1, 4] = 0.07  # the right camera sees a sliver of the left elbow
+    state = TrackState(points=points, confidence=confidence, lost=np.zeros((2, 6), bool), shown=shown)
+    show_snapshot(page.views, Snapshot(1, 0, 0, 0.0, [image, image], state=state), WizardState().colours)
+    np.testing.assert_allclose(page.views[0]._confidence, 0.8)
+    np.testing.assert_allclose(page.views[1]._confidence, view_confidence(confidence[1], shown[1]))
+    assert page.views[1]._confidence[4] < 0.1 and page.views[1]._confidence[3] == pytest.approx(0.8)

@@ -16,7 +16,7 @@ from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QFileDialog, QHBoxLayout, QLabel, QPushButton, QVBoxLayout, QWidget
 
 from ..engine import Engine, EngineStats, Snapshot
-from ..fit import view_weight
+from ..fit import view_confidence
 from .avatar import Avatar, AvatarError
 from .avatar_view import AvatarView
 from .views import CameraView
@@ -166,7 +166,7 @@ class PreviewWindow(QWidget):
             view.message = ""
             parts = snap.particles[c] if snap.particles is not None else None
             # The ring says how sure the view is, less where it shows a sliver of its marker.
-            view.set_frame(snap.images[c], state.points[c], state.confidence[c] * view_weight(state.shown[c]), parts)
+            view.set_frame(snap.images[c], state.points[c], view_confidence(state.confidence[c], state.shown[c]), parts)
         if snap.result is not None:
             self.avatar_view.set_bones(snap.result.bones)
             self.avatar_view.caption = f"{snap.result.tracked}/6 markers in 3D"

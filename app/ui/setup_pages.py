@@ -17,6 +17,7 @@ from PySide6.QtWidgets import (QButtonGroup, QFileDialog, QGridLayout, QHBoxLayo
 from ..colour import ColourModel
 from ..detect import TrackingError, detect_tpose
 from ..engine_status import Snapshot
+from ..fit import view_confidence
 from ..live import CameraConfig
 from ..markers import MARKERS, REFERENCE_COLOURS, RGB, format_colour, parse_colour
 from .steps import learn_colours, sample_colour
@@ -60,7 +61,9 @@ def show_snapshot(views: tuple[CameraView, CameraView], snap: Snapshot | None, c
         elif snap.state is None or not overlay:
             view.set_frame(snap.images[c])
         else:
-            view.set_frame(snap.images[c], snap.state.points[c], snap.state.confidence[c], labels=labels)
+            # The same rings as the preview's: less sure where a view shows a sliver of its marker.
+            view.set_frame(snap.images[c], snap.state.points[c],
+                           view_confidence(snap.state.confidence[c], snap.state.shown[c]), labels=labels)
 
 
 class SourcePage(QWizardPage):
