@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
-
 import numpy as np
 import pytest
 
 pytest.importorskip("pytestqt")
 
 from armcap.engine_status import Snapshot  # noqa: E402
+from armcap.tracker import TrackState  # noqa: E402
 from armcap.ui.capture_pages import PosePage, ResultPage, TPosePage  # noqa: E402
 from armcap.ui.wizard import WizardState  # noqa: E402
 
@@ -42,7 +41,7 @@ def test_tpose_page_keeps_the_first_tracked_pose(qtbot) -> None:
     page.on_snapshot(Snapshot(1, 0, 0, 0.0, [IMAGE, IMAGE]))
     assert "looking for a T-pose" in page.info.text() and not page.isComplete()
     points = np.full((2, 6, 2), 20.0)
-    state = SimpleNamespace(points=points, confidence=np.ones((2, 6)))
+    state = TrackState(points=points, confidence=np.ones((2, 6)), lost=np.zeros((2, 6), bool), shown=np.ones((2, 6)))
     page.on_snapshot(Snapshot(2, 0, 0, 0.0, [IMAGE, IMAGE], state=state))
     assert page.isComplete() and wiz.state.size == (64, 48)
     np.testing.assert_array_equal(wiz.state.tpose, points)
