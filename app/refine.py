@@ -12,6 +12,9 @@ and shaded halves alike. The estimate then becomes the centroid of the
 connected blob under it, found in a window round eq. 5's estimate.
 
 All windows of a camera are cut, converted, tested and labelled in one go.
+
+Two same-coloured bands that touch in the image make one blob, whose
+centroid is neither's: :meth:`BlobRefiner.split` gives each its own side.
 """
 
 from __future__ import annotations
@@ -131,4 +134,67 @@ class BlobRefiner:
             # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
             out[k] = centre * step + 0.5 + (x0[t], y0[t])
             area[k] = stats[label, cv2.CC_STAT_AREA] * step * step
+        return out, area
+
+    def split(self, image: Image, anchors: npt.ArrayLike, marker: int) -> tuple[FloatArray, FloatArray] | None:
+        """The two sides of one blob that two same-coloured markers share.
+
+        The blob's pixels go to the nearer anchor (where each marker's filter
+        last was); each side's centroid is that marker's estimate.
+
+        Args:
+            image: the ``(h, w, 3) uint8`` BGR frame.
+            anchors : (2, 2) float, the two markers' last positions (corner-origin pixels).
+            marker: the marker whose colour they share.
+
+        Returns:
+            (2, 2) float centroids and (2,) float pixel counts, or None when the
+            anchors do not lie on one blob (or the colour is not usable).
+
+        Raises:
+            ValueError: on arrays of the wrong shape.
+        """
+        a = np.asarray(anchors, dtype=np.float64)
+        check_shape(a, (2, 2), "anchors")
+        if not (self.usable[marker] and np.isfinite(a).all()):
+            return None
+        h, w = image.shape[:2]
+        step = self.step
+        mid = a.mean(axis=0)
+        half = self.window + int(np.ceil(np.abs(a[0] - a[1]).max() / 2))
+        x0, y0 = int(max(mid[0] - half, 0)), int(max(mid[1] - half, 0))
+        x1, y1 = int(min(mid[0] + half, w)), int(min(mid[1] + half, h))
+        tile = image[y0:y1:step, x0:x1:step]
+        if tile.size == 0:
+            return None
+        hsv = cv2.cvtColor(tile, cv2.COLOR_BGR2HSV)
+        mask = np.zeros(tile.shape[:2], np.uint8)
+        for lo, hi in self.ranges[marker]:
+            mask |= cv2.inRange(hsv, lo, hi)
+        n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        if n < 2:
+            return None
+        local = (a - (x0, y0) - 0.5) / step  # anchors in tile pixels
+        big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
+        if big.size == 0:
+            return None
+        # Each anchor's blob: the one under it, else the nearest sizeable one.
+        own = []
+        for x, y in local:
+            col, row = int(np.clip(x, 0, tile.shape[1] - 1)), int(np.clip(y, 0, tile.shape[0] - 1))
+            label = labels[row, col]
+            if label == 0 or stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
+                label = big[int(np.argmin(np.hypot(*(cents[big] - (x, y)).T)))]
+            own.append(label)
+        if own[0] != own[1]:
+            return None
+        ys, xs = np.nonzero(labels == own[0])
+        pix = np.stack([xs, ys], axis=1).astype(np.float64)
+        nearer = np.linalg.norm(pix - local[0], axis=1) <= np.linalg.norm(pix - local[1], axis=1)
+        out, area = np.empty((2, 2)), np.empty(2)
+        for i, side in enumerate((nearer, ~nearer)):
+            if side.sum() < MIN_AREA:
+                return None
+            out[i] = pix[side].mean(axis=0) * step + 0.5 + (x0, y0)
+            area[i] = side.sum() * step * step
         return out, area

@@ -23,7 +23,9 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    this filter's last position, is skipped; on a
    free blob the filter is reseeded and measured again. Two live filters
    of one colour on one spot: the one whose last position was farther
-   from it is lost.
+   from it is lost, unless their bands touch (one blob over twice a
+   marker's T-pose area), when each takes its own side of the blob
+   (:meth:`armcap.refine.BlobRefiner.split`).
 
 Marker-coloured things in the room (found in the T-pose frames) are greyed
 out of each frame where they still look as they did (:mod:`armcap.clutter`).
@@ -79,6 +81,9 @@ WIDE_EVERY = 3
 PATIENT_AFTER = 5
 #: A blob is taken by another filter whose estimate is this close (plus the blob radius), px.
 OCCUPIED_MARGIN = 6.0
+#: A blob twice a marker's T-pose area, under two same-coloured markers' filters, is both
+#: bands touching (one alone, nearer the camera than in the T-pose, stays under it).
+MERGED_SHOWN = 2.0
 #: Radius of the disc a lost filter is reseeded in round a hint from the other views, px ...
 HINT_SPREAD = 12.0
 #: ... when no free blob of its colour lies within this half-width of the hint, px.
@@ -190,6 +195,7 @@ class Tracker:
         self.points: FloatArray = np.full((k, 2), np.nan)
         self.confidence: FloatArray = np.zeros(k)
         self.shown: FloatArray = np.full(k, np.nan)  # blob area against the T-pose's
+        self._touching = np.zeros(k, bool)  # split from a same-coloured twin's blob this frame
         self._tpose_area: FloatArray = np.full(k, np.nan)
         self.follow_light = bool(follow_light)
         self.light: LightingGain | None = None
@@ -350,8 +356,11 @@ class Tracker:
         """Move every live estimate to its blob's centroid (:mod:`armcap.refine`).
 
         Two same-coloured markers whose bands touch make one blob: both
-        estimates would move to its centroid, which is neither's, so both
-        keep their filters' estimates (which :meth:`_fix_duplicates` found apart).
+        estimates would move to its centroid, which is neither's. On a blob
+        over :data:`MERGED_SHOWN` of a marker's T-pose area each takes its own
+        side of it (:meth:`armcap.refine.BlobRefiner.split`); on a smaller one
+        (two bands as far as in the T-pose, or one filter on its twin) two
+        estimates on one spot keep their filters' estimates.
         """
         before = self.points.copy()
         area = np.zeros(len(self.points))
@@ -373,12 +382,35 @@ class Tracker:
             # A hint put it there as likely as not (the other camera's view of the same wrong
             # spot): recovery searches for its blob first.
             self._hint_failed |= drifted
-        a, b = self._twins
-        if a.size:
-            gap = self.points[a] - self.points[b]
-            merged = np.einsum("ij,ij->i", gap, gap) < OCCUPIED_MARGIN**2  # nan -> False
-            both = np.concatenate([a[merged], b[merged]])
-            self.points[both] = before[both]
+        # Two same-coloured bands that touch make one blob, whose centroid is neither's. On
+        # a blob big enough for both, each filter takes its own side (from where it last
+        # was) and its particles move with it; two estimates on one spot of a smaller blob
+        # keep their filters' estimates (:meth:`_fix_duplicates` has decided between them).
+        bank = self._require()
+        self._touching[:] = False
+        for ka, kb in zip(*self._twins):
+            if self.lost[ka] or self.lost[kb]:
+                continue
+            gap = float(np.hypot(*(self.points[ka] - self.points[kb])))
+            sides = None
+            cam = ka // N_MARKERS
+            if np.fmax(self.shown[ka], self.shown[kb]) >= MERGED_SHOWN and gap < self._refiners[cam].window:
+                anchors = self.last[[ka, kb]]
+                if not (np.isfinite(anchors).all() and np.hypot(*(anchors[0] - anchors[1])) > OCCUPIED_MARGIN):
+                    anchors = before[[ka, kb]]
+                sides = self._refiners[cam].split(imgs[cam], anchors, int(self.marker_of[ka]))
+            if sides is not None:
+                self._touching[[ka, kb]] = True
+                for k, centre, pixels in zip((ka, kb), *sides):
+                    # The particles that drifted onto the twin's side move back, and so does
+                    # their velocity, which the drift selected for.
+                    moved = (centre - before[k]).astype(np.float32)
+                    bank.state[k, :, :2] += moved
+                    bank.state[k, :, 2:] += moved
+                    self.points[k] = centre
+                    self.shown[k] = pixels / self._tpose_area[k]
+            elif gap < OCCUPIED_MARGIN:
+                self.points[[ka, kb]] = before[[ka, kb]]
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""
@@ -502,6 +534,8 @@ class Tracker:
         close = np.flatnonzero(np.einsum("ij,ij->i", gap, gap) < OCCUPIED_MARGIN**2)  # nan -> False
         for i in close:
             ka, kb = a[i], b[i]
+            if self._touching[ka] and self._touching[kb]:
+                continue  # two bands that touch, split last frame: each keeps its side (:meth:`_refine`)
             if not (self.lost[ka] or self.lost[kb]):
                 spot = 0.5 * (self.points[ka] + self.points[kb])
                 came_a = np.hypot(*(self.last[ka] - spot))
@@ -535,7 +569,7 @@ class Tracker:
         """
         ka, kb = camera * N_MARKERS + a, camera * N_MARKERS + b
         self._require().swap(ka, kb)
-        for arr in (self.lost, self.last, self.points, self.confidence, self.lost_for):
+        for arr in (self.lost, self.last, self.points, self.confidence, self.lost_for, self._touching):
             arr[[ka, kb]] = arr[[kb, ka]]
 
     def mark_lost(self, camera: int, marker: int) -> None:

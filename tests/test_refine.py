@@ -80,3 +80,24 @@ def test_grey_marker_is_left_alone():
 def test_shape_checks(refiner):
     with pytest.raises(ValueError, match="centres"):
         refiner.refine(np.zeros((10, 10, 3), np.uint8), np.zeros((2, 3)), [0, 0])
+
+
+def test_two_touching_same_coloured_bands_are_split_between_their_markers(refiner):
+    img = np.full((240, 320, 3), 70, np.uint8)
+    pink = COLOURS["right_shoulder"][::-1]
+    cv2.circle(img, (140, 120), 12, pink, -1)
+    cv2.circle(img, (163, 120), 14, pink, -1)  # overlapping: one blob
+    joined, _ = refiner.refine(img, np.array([[140.5, 120.5]]), [INDEX["right_shoulder"]])
+    assert joined[0, 0] > 145.0  # the blob's centroid, off both
+    sides = refiner.split(img, np.array([[139.0, 122.0], [165.0, 119.0]]), INDEX["right_shoulder"])
+    assert sides is not None
+    centres, area = sides
+    np.testing.assert_allclose(centres, [[140.5, 120.5], [163.5, 120.5]], atol=1.0)
+    assert area[1] > area[0] > 0.8 * np.pi * 12**2
+    apart = np.full_like(img, 70)
+    cv2.circle(apart, (100, 120), 12, pink, -1)
+    cv2.circle(apart, (200, 120), 14, pink, -1)
+    assert refiner.split(apart, np.array([[100.0, 120.0], [200.0, 120.0]]), INDEX["right_shoulder"]) is None
+    assert refiner.split(img, np.array([[np.nan, 0.0], [165.0, 119.0]]), INDEX["right_shoulder"]) is None
+    with pytest.raises(ValueError, match="anchors"):
+        refiner.split(img, np.zeros((3, 2)), INDEX["right_shoulder"])

@@ -256,27 +256,31 @@ def test_a_long_lost_filter_takes_its_own_disc_even_nearer_its_twin() -> None:
     assert errors(state.points, 15)[:, [2, 4]].max() < 3.0
 
 
-def test_two_same_coloured_discs_that_touch_keep_their_own_estimates() -> None:
+def test_two_same_coloured_discs_that_touch_keep_their_own_sides() -> None:
     """Pink right shoulder and pink left elbow side by side make one blob: its centroid is neither's.
 
-    (Over more frames the two filters' particles spread over both discs and one
-    filter is dropped as a duplicate: the 3D checks have to bring it back.)"""
+    The elbow has come nearer the camera than in the T-pose, and the blob is
+    over twice the shoulder's T-pose area: each filter takes its own side of
+    it, frame after frame, and neither is dropped as the other's duplicate.
+    (Once they part, the filters' particles may have spread over both discs:
+    the 3D checks have to sort them.)"""
     scene = Scene(7)
     tracker = Tracker(COLOURS, n_cameras=2, seed=7)
     tracker.start(scene.frame(0))
     pink = COLOURS["right_shoulder"][::-1]
-    spots = {2: (300.0, 300.0), 4: (323.0, 300.0)}  # radii 12 and 14: the discs overlap
+    spots = {2: (300.0, 300.0), 4: (326.0, 300.0)}  # radii 12 and 14 + 3: the discs overlap
     for cam in range(2):
         for m, xy in spots.items():
             tracker.reseed(cam, m, xy)
-    frames = [scene.render(1, cam, hide=(2, 4)) for cam in range(2)]
-    for img in frames:
+    for i in range(1, 21):
+        frames = [scene.render(i, cam, hide=(2, 4)) for cam in range(2)]
+        for img in frames:
+            for m, xy in spots.items():
+                disc(img, xy, RADII[m] + 3 * (m == 4), pink)
+        state = tracker.update(frames)
         for m, xy in spots.items():
-            disc(img, xy, RADII[m], pink)
-    state = tracker.update(frames)
-    for m, xy in spots.items():
-        assert not state.lost[:, m].any()
-        assert np.hypot(*(state.points[:, m] - xy).T).max() < 9.0, (m, state.points[:, m])  # the blob: 11.5 off
+            assert not state.lost[:, m].any(), (i, m)
+            assert np.hypot(*(state.points[:, m] - xy).T).max() < 3.0, (i, m, state.points[:, m])  # the blob: 13 off
 
 
 def test_a_filter_on_something_not_quite_its_colour_is_dropped() -> None:
