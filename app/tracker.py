@@ -402,11 +402,7 @@ class Tracker:
             if sides is not None:
                 self._touching[[ka, kb]] = True
                 for k, centre, pixels in zip((ka, kb), *sides):
-                    # The particles that drifted onto the twin's side move back, and so does
-                    # their velocity, which the drift selected for.
-                    moved = (centre - before[k]).astype(np.float32)
-                    bank.state[k, :, :2] += moved
-                    bank.state[k, :, 2:] += moved
+                    bank.state[k, :, :2] += (centre - before[k]).astype(np.float32)  # the particles with it
                     self.points[k] = centre
                     self.shown[k] = pixels / self._tpose_area[k]
             elif gap < OCCUPIED_MARGIN:
