@@ -237,6 +237,7 @@ class Tracker:
         self.bank = ParticleBank(k, self.n_particles, sizes, self.pos_noise, self.vel_noise, rng=self.rng)
         self.bank.reseed(np.arange(k), found, SEED_RADIUS)
         self.lost[:] = False
+        self._touching[:] = False
         self.last[:] = found
         self.points[:] = found
         self.confidence[:] = 1.0
