@@ -34,6 +34,8 @@ POSE_OFF_DEG = 12.0
 SEGMENT_RANGE = (0.45, 1.1)
 #: A new calibration whose worse camera's RMS exceeds the previous one's by this factor (and 0.5 px) is refused.
 WORSE_FACTOR = 1.5
+#: The arm segments a refined calibration measures (the shoulders are its gauge).
+ARM_SEGMENTS = ("right upper arm", "right forearm", "left upper arm", "left forearm")
 
 
 @dataclass
@@ -114,6 +116,12 @@ def advise(report: CalibrationReport) -> list[str]:
         tips.append(f"advice: only {report.frames} frames of free motion were usable; move both arms through "
                     "the whole space in front of you for 10-20 seconds")
     lengths = report.lengths
+    unmeasured = [name for name in ARM_SEGMENTS if name not in lengths]
+    if unmeasured:
+        their = "its" if len(unmeasured) == 1 else "their"
+        tips.append(f"advice: the {' and '.join(unmeasured)} could not be measured: {their} markers were not "
+                    "both tracked surely (confidence 0.5 or more) in both cameras during the free motion; keep "
+                    "both arms in both cameras' view, check the markers' colours and the light, and calibrate again")
     sides = [(lengths.get("right upper arm"), lengths.get("left upper arm")),
              (lengths.get("right forearm"), lengths.get("left forearm"))]
     if any(a and b and abs(a - b) > 0.1 * (a + b) / 2 for a, b in sides):

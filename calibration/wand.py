@@ -118,6 +118,35 @@ def pose_points(cameras: Sequence[Camera], pose_image: FloatArray) -> FloatArray
     return x.reshape(4, len(MARKERS), 3)
 
 
+def measured_lengths(points: FloatArray, shoulder_width: float) -> dict[str, float]:
+    """The arms' segment lengths as the adjusted cameras see the markers, body units.
+
+    The median, over the free motion, of each segment's length between its
+    two markers' adjusted positions. The adjustment's own lengths run from
+    the shoulders' joint centres, which two nearly parallel cameras fix
+    poorly along the line between the shoulders: they moved both centres
+    sideways: on simulated sessions whose performer's arms are alike
+    (`bench_calibration.py`, `bench_scenarios.py`), one upper arm read up to
+    56% longer than the other, while the markers measure the two upper arms
+    within 1% of each other and the forearms within 4%.
+
+    Args:
+        points : (n, 6, 3) float, the adjusted marker positions, nan where not kept.
+        shoulder_width: the adjustment's gauge (its shoulder width).
+
+    Returns:
+        segment name (:data:`.bundle.SEGMENT_NAMES`) -> length, shoulders 100
+        (the gauge); a segment whose two markers were never both kept is left out.
+    """
+    out = {SEGMENT_NAMES[0]: 100.0}
+    for name, (a, b) in zip(SEGMENT_NAMES[1:], SEGMENTS[1:]):
+        d = np.linalg.norm(points[:, a] - points[:, b], axis=1)
+        d = d[np.isfinite(d)]
+        if d.size:
+            out[name] = float(np.median(d) * 100.0 / shoulder_width)
+    return out
+
+
 def refine_calibration(
     initial: Calibration,
     pose_image: npt.ArrayLike,
@@ -199,7 +228,7 @@ def refine_calibration(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
         angles = elbow_angles(apply(pts, scale, rot, origin))
-    lengths = {name: float(v * 100.0 / result.lengths[0]) for name, v in zip(SEGMENT_NAMES, result.lengths)}
+    lengths = measured_lengths(result.points[:len(frames)], result.lengths[0])
     report = CalibrationReport(
         method=METHOD, rms_px=[float(v) for v in rms], rms_pose_dlt_px=[cam.rms_px for cam in initial.cameras],
         outliers=outliers, focal_px=[m.f for m in cameras], k1=[m.k1 for m in cameras], k2=[m.k2 for m in cameras],

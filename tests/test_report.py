@@ -52,6 +52,10 @@ def test_advice_names_what_to_do() -> None:
     text = " ".join(advise(report))
     for words in ("even light", "more slowly", "only 40 frames", "measure differently", "pose 1"):
         assert words in text
+    unmeasured = _report(lengths={"shoulders": 100.0, "right upper arm": 70.0, "right forearm": 72.0,
+                                  "left forearm": 73.0})
+    assert any("left upper arm could not be measured" in tip for tip in advise(unmeasured))
+    check(_calib(), unmeasured)  # not refused: the cameras may still be good
 
 
 @pytest.mark.parametrize("calib, match", [

@@ -61,3 +61,18 @@ def test_no_motion_is_refused() -> None:
         refine_calibration(initial, pose_image, still)
     with pytest.raises(ValueError, match="motion_image"):
         refine_calibration(initial, pose_image, np.zeros((5, 2, 6)))
+
+
+def test_measured_lengths_are_the_markers_and_leave_out_what_was_never_kept() -> None:
+    from armcap.calibration.wand import measured_lengths
+
+    points = np.zeros((3, 6, 3))
+    points[:, 1] = [0.0, 70.0, 0.0]  # right elbow 70 from the right shoulder (marker 2, at the origin) ...
+    points[:, 0] = [0.0, 70.0, 72.0]  # ... and the right hand 72 from it
+    points[:, 2] = 0.0
+    points[:, 3] = [100.0, 0.0, 0.0]
+    points[:, 4] = np.nan  # the left elbow never kept
+    points[1, 1] = np.nan  # nor the right elbow in one frame
+    got = measured_lengths(points, 100.0)
+    assert got == pytest.approx({"shoulders": 100.0, "right upper arm": 70.0, "right forearm": 72.0})
+    assert measured_lengths(points, 50.0)["right upper arm"] == pytest.approx(140.0)
