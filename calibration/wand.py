@@ -128,7 +128,7 @@ def measured_lengths(points: FloatArray, shoulder_width: float) -> dict[str, flo
     sideways: on simulated sessions whose performer's arms are alike
     (`bench_calibration.py`, `bench_scenarios.py`), one upper arm read up to
     56% longer than the other, while the markers measure the two upper arms
-    within 1% of each other and the forearms within 4%.
+    within 3% of each other and the forearms within 4%.
 
     Args:
         points : (n, 6, 3) float, the adjusted marker positions, nan where not kept.
