@@ -70,6 +70,13 @@ class BlobRefiner:
                                 for a, b in spans])
         self.usable = ref[:, 1] >= MIN_REFERENCE_SATURATION
 
+    def _mask(self, hsv: Image, marker: int) -> Image:
+        """(h, w) uint8, 255 where an HSV image's pixel has ``marker``'s colour (:attr:`ranges`)."""
+        mask = np.zeros(hsv.shape[:2], np.uint8)
+        for lo, hi in self.ranges[marker]:
+            mask |= cv2.inRange(hsv, lo, hi)
+        return mask
+
     def refine(self, image: Image, centres: npt.ArrayLike, markers: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Refined centres of one camera's markers.
 
@@ -110,8 +117,7 @@ class BlobRefiner:
         # so a single connected-component pass labels every tile's blobs apart.
         masks = np.zeros((len(todo), size + 1, size), np.uint8)
         for t, mk in enumerate(m):
-            for lo, hi in self.ranges[mk]:
-                masks[t, :size] |= cv2.inRange(hsv[t], lo, hi)
+            masks[t, :size] = self._mask(hsv[t], mk)
         _, labels, stats, cents = cv2.connectedComponentsWithStats(masks.reshape(-1, size), connectivity=8)
         labels = labels.reshape(len(todo), size + 1, size)
         tile_of = stats[:, cv2.CC_STAT_TOP] // (size + 1)  # the tile each label lies in
@@ -167,10 +173,7 @@ class BlobRefiner:
         tile = image[y0:y1:step, x0:x1:step]
         if tile.size == 0:
             return None
-        hsv = cv2.cvtColor(tile, cv2.COLOR_BGR2HSV)
-        mask = np.zeros(tile.shape[:2], np.uint8)
-        for lo, hi in self.ranges[marker]:
-            mask |= cv2.inRange(hsv, lo, hi)
+        mask = self._mask(cv2.cvtColor(tile, cv2.COLOR_BGR2HSV), marker)
         n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n < 2:
             return None

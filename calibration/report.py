@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from .bundle_problem import SEGMENT_NAMES
 from .dlt import CalibrationError
 from .file import Calibration, camera_name
 
@@ -34,8 +35,6 @@ POSE_OFF_DEG = 12.0
 SEGMENT_RANGE = (0.45, 1.1)
 #: A new calibration whose worse camera's RMS exceeds the previous one's by this factor (and 0.5 px) is refused.
 WORSE_FACTOR = 1.5
-#: The arm segments a refined calibration measures (the shoulders are its gauge).
-ARM_SEGMENTS = ("right upper arm", "right forearm", "left upper arm", "left forearm")
 
 
 @dataclass
@@ -116,7 +115,7 @@ def advise(report: CalibrationReport) -> list[str]:
         tips.append(f"advice: only {report.frames} frames of free motion were usable; move both arms through "
                     "the whole space in front of you for 10-20 seconds")
     lengths = report.lengths
-    unmeasured = [name for name in ARM_SEGMENTS if name not in lengths]
+    unmeasured = [name for name in SEGMENT_NAMES[1:] if name not in lengths]  # the shoulders are the gauge
     if unmeasured:
         their = "its" if len(unmeasured) == 1 else "their"
         tips.append(f"advice: the {' and '.join(unmeasured)} could not be measured: {their} markers were not "
