@@ -29,8 +29,9 @@ from .types import FloatArray, Image
 STATIC_TOLERANCE = 24
 #: Eq. 2 distance of the pixels counted as marker-coloured.
 DISTANCE = 60.0
-#: Clutter masks are grown by this many pixels (edges blur and compress differently).
-GROW = 2
+#: Clutter masks are grown by this many pixels (edges blur and compress differently, and an edge
+#: left over is a line of a marker's colour that would widen the circle of a band it touches).
+GROW = 4
 #: Clutter blobs smaller than this (pixels) are noise.
 MIN_AREA = 12
 #: What clutter pixels are replaced with: a grey no marker matches.

@@ -1,20 +1,36 @@
-"""Sub-blob accuracy: each particle-filter estimate moved to its marker blob's centroid.
+"""Sub-blob accuracy: each particle-filter estimate moved to the centre of its marker's blob.
 
 The weighted mean of eq. 5 is pulled toward the part of a marker that looks
 most like the reference colour: the lit side of a glove or band. Measured on
 the simulator's ``slow`` scenario, eq. 5 sat 4-9 px from the centroid of the
-marker's own pixels, with a consistent pull toward the light, while that
-centroid lay within 1 px of a glove's centre. Shading changes brightness
-but hardly hue or saturation, so here a pixel belongs to the marker when its
-hue is near the marker's (round the circle), its saturation at least a
-fraction of the marker's and its value not far below: the whole blob, lit
-and shaded halves alike. The estimate then becomes the centroid of the
-connected blob under it, found in a window round eq. 5's estimate.
+marker's own pixels, with a consistent pull toward the light. Shading
+changes brightness but hardly hue or saturation, so here a pixel belongs to
+the marker when its hue is near the marker's (round the circle), its
+saturation at least a fraction of the marker's and its value not far below:
+the whole blob, lit and shaded halves alike, the connected blob under eq.
+5's estimate, found in a window round it.
+
+Its centre is the centre of the smallest circle round it
+(:func:`blob_centre`), not its centroid. A band is a ring round the arm, and
+the limbs leaving it hide part of it: an upper arm reaching toward a camera
+covers the band's middle and one side, and what is left is a crescent whose
+centroid lies 5-8 px off the joint. The limbs are narrower than the band, so
+the band's outline survives, and with it the circle round it. Specks and
+lines one sample thin that touch the blob (noise, the edge of a cushion of
+the band's colour, a grey room tinted toward the band's colour by the light)
+would widen the circle: it is taken round the blob's pixels of nearly the
+marker's saturation, opened by a 2 x 2 square. On the
+simulator's marker ID buffer (every 10th frame of ``slow``, ``angle-check``,
+``crossing`` and ``punch``, seed 0), the shoulder bands' centroids sat 2.8-8.3
+px RMS from their joints and the circles' centres 0.6-3.9 px; the elbow
+bands' 3.1-5.7 px and 1.0-1.5 px; the gloves' 1.0-2.6 px and 0.6-1.3 px. A
+blob wider than one marker can be (the room's colour under a changed light
+joined to it) gives its centroid instead.
 
 All windows of a camera are cut, converted, tested and labelled in one go.
 
 Two same-coloured bands that touch in the image make one blob, whose
-centroid is neither's: :meth:`BlobRefiner.split` gives each its own side.
+centre is neither's: :meth:`BlobRefiner.split` gives each its own side.
 """
 
 from __future__ import annotations
@@ -40,10 +56,35 @@ MIN_REFERENCE_SATURATION = 60.0
 STEP = 2
 #: A blob of fewer samples than this leaves the estimate as it is.
 MIN_AREA = 4
+#: A blob's circle is taken round its pixels of at least this fraction of the marker's saturation
+#: (a grey room tinted by the light passes the blob's own threshold in specks, rarely this one) ...
+CORE_SATURATION = 0.6
+#: ... and of those, round what an opening by this square (samples) leaves of it (the
+#: union of the squares that fit inside: eroded from one corner, dilated back from the other).
+_CORE = np.ones((2, 2), np.uint8)
+
+
+def blob_centre(xs: npt.ArrayLike, ys: npt.ArrayLike, limit: float = np.inf) -> FloatArray:
+    """Where a marker's blob is centred: the centre of the smallest circle round its pixels.
+
+    Args:
+        xs, ys : (n,) int, the blob's pixel columns and rows.
+        limit: the widest circle (radius, same units) one marker can make;
+            a wider blob has more than the marker in it, and its centroid
+            is taken instead.
+
+    Returns:
+        (2,) float, x and y in the same pixel units.
+    """
+    pts = np.stack([np.asarray(xs), np.asarray(ys)], axis=1).astype(np.float32)
+    (cx, cy), r = cv2.minEnclosingCircle(pts)
+    if r > limit:
+        return pts.mean(axis=0).astype(np.float64)
+    return np.array([cx, cy])
 
 
 class BlobRefiner:
-    """Moves estimates to the centroid of their marker's blob.
+    """Moves estimates to the centre of their marker's blob.
 
     Args:
         model: the colour model (its ``reference`` gives H, S, V per marker).
@@ -69,6 +110,7 @@ class BlobRefiner:
             self.ranges.append([(np.array([a, lo_s, lo_v], np.float64), np.array([b, 255, 255], np.float64))
                                 for a, b in spans])
         self.usable = ref[:, 1] >= MIN_REFERENCE_SATURATION
+        self.core_saturation = CORE_SATURATION * ref[:, 1]
 
     def _mask(self, hsv: Image, marker: int) -> Image:
         """(h, w) uint8, 255 where an HSV image's pixel has ``marker``'s colour (:attr:`ranges`)."""
@@ -77,16 +119,20 @@ class BlobRefiner:
             mask |= cv2.inRange(hsv, lo, hi)
         return mask
 
-    def refine(self, image: Image, centres: npt.ArrayLike, markers: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    def refine(self, image: Image, centres: npt.ArrayLike, markers: npt.ArrayLike,
+               radius: npt.ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
         """Refined centres of one camera's markers.
 
         Args:
             image: the ``(h, w, 3) uint8`` BGR frame.
             centres : (k, 2) float, estimates (corner-origin pixels); nan rows are skipped.
             markers : (k,) int, the marker of each estimate.
+            radius : (k,) float, the widest circle (px) each marker can
+                make (:func:`blob_centre`), or None for no limit.
 
         Returns:
-            refined : (k, 2) float, the blob centroid, or the estimate where no blob was found.
+            refined : (k, 2) float, the blob's centre (:func:`blob_centre`), or the
+                estimate where no blob was found.
             area : (k,) float, the blob's pixel count (0 where none).
 
         Raises:
@@ -96,6 +142,8 @@ class BlobRefiner:
         markers = np.asarray(markers, dtype=np.intp)
         check_shape(centres, (None, 2), "centres")
         check_shape(markers, (len(centres),), "markers")
+        limit = np.full(len(centres), np.inf) if radius is None else np.asarray(radius, dtype=np.float64)
+        check_shape(limit, (len(centres),), "radius")
         out = centres.copy()
         area = np.zeros(len(centres))
         todo = np.flatnonzero(np.isfinite(centres).all(axis=1) & self.usable[markers])
@@ -119,6 +167,13 @@ class BlobRefiner:
         for t, mk in enumerate(m):
             masks[t, :size] = self._mask(hsv[t], mk)
         _, labels, stats, cents = cv2.connectedComponentsWithStats(masks.reshape(-1, size), connectivity=8)
+        # Each blob's core (what :func:`blob_centre` circles): its pixels of nearly the marker's
+        # saturation, without lines and specks one sample thin (noise, the edge of clutter).
+        core = np.zeros_like(masks)
+        for t, mk in enumerate(m):
+            core[t, :size] = masks[t, :size] & (hsv[t][..., 1] >= self.core_saturation[mk]).view(np.uint8) * 255
+        flat = core.reshape(-1, size)
+        core = cv2.dilate(cv2.erode(flat, _CORE, anchor=(0, 0)), _CORE, anchor=(1, 1)).reshape(masks.shape)
         labels = labels.reshape(len(todo), size + 1, size)
         tile_of = stats[:, cv2.CC_STAT_TOP] // (size + 1)  # the tile each label lies in
         sizeable = stats[:, cv2.CC_STAT_AREA] >= MIN_AREA
@@ -136,9 +191,11 @@ class BlobRefiner:
                 label = present[int(np.argmin(gaps))]
             if stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
                 continue
-            centre = cents[label] - (0.0, t * (size + 1))
+            ys, xs = np.nonzero((labels[t] == label) & (core[t] > 0))
+            if len(xs) < MIN_AREA:  # all of it thin
+                ys, xs = np.nonzero(labels[t] == label)
             # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
-            out[k] = centre * step + 0.5 + (x0[t], y0[t])
+            out[k] = blob_centre(xs, ys, limit[k] / step) * step + 0.5 + (x0[t], y0[t])
             area[k] = stats[label, cv2.CC_STAT_AREA] * step * step
         return out, area
 
@@ -146,7 +203,8 @@ class BlobRefiner:
         """The two sides of one blob that two same-coloured markers share.
 
         The blob's pixels go to the nearer anchor (where each marker's filter
-        last was); each side's centroid is that marker's estimate.
+        last was); each side's centroid is that marker's estimate (a side's
+        cut edge is no band's outline, so not :func:`blob_centre`).
 
         Args:
             image: the ``(h, w, 3) uint8`` BGR frame.

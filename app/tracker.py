@@ -84,6 +84,10 @@ OCCUPIED_MARGIN = 6.0
 #: A blob twice a marker's T-pose area, under two same-coloured markers' filters, is both
 #: bands touching (one alone, nearer the camera than in the T-pose, stays under it).
 MERGED_SHOWN = 2.0
+#: One marker's blob spans a circle of radius at most this times the square root of its
+#: T-pose area (a wider one has the room in it: :func:`armcap.refine.blob_centre`). On the
+#: simulator's marker ID buffer, a band's circle reached 0.91 and a glove's 1.05.
+WIDEST = 1.0
 #: Radius of the disc a lost filter is reseeded in round a hint from the other views, px ...
 HINT_SPREAD = 12.0
 #: ... when no free blob of its colour lies within this half-width of the hint, px.
@@ -197,6 +201,7 @@ class Tracker:
         self.shown: FloatArray = np.full(k, np.nan)  # blob area against the T-pose's
         self._touching = np.zeros(k, bool)  # split from a same-coloured twin's blob this frame
         self._tpose_area: FloatArray = np.full(k, np.nan)
+        self._widest: FloatArray = np.full(k, np.inf)
         self.follow_light = bool(follow_light)
         self.light: LightingGain | None = None
         self._light_models(np.ones((self.n_cameras, 3)))
@@ -250,6 +255,7 @@ class Tracker:
             sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
             _, area = self._refiners[c].refine(img, found[sl], self.marker_of[sl])
             self._tpose_area[sl] = np.where(area > 0, area, np.nan)
+        self._widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)
 
     def _light_models(self, gains: FloatArray) -> None:
         """Each camera's colour model (and what is built on it) lit by its gain."""
@@ -354,7 +360,7 @@ class Tracker:
         )
 
     def _refine(self, imgs: list[Image]) -> None:
-        """Move every live estimate to its blob's centroid (:mod:`armcap.refine`).
+        """Move every live estimate to its blob's centre (:mod:`armcap.refine`).
 
         Two same-coloured markers whose bands touch make one blob: both
         estimates would move to its centroid, which is neither's. On a blob
@@ -368,7 +374,8 @@ class Tracker:
         usable = np.zeros(len(self.points), bool)
         for c, img in enumerate(imgs):
             sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
-            self.points[sl], area[sl] = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl])
+            self.points[sl], area[sl] = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl],
+                                                                 self._widest[sl])
             usable[sl] = self._refiners[c].usable[self.marker_of[sl]]
         with np.errstate(invalid="ignore"):
             self.shown[:] = np.where(usable & ~self.lost, area / self._tpose_area, np.nan)

@@ -5,14 +5,15 @@ Run: ``python benchmarks/bench_markers.py [--seed 0] [--step 5]``
 On a ``slow`` session (cached in benchmarks/out/), for every ``--step``-th
 frame of the free motion, the simulator renders each camera's marker ID
 buffer at full resolution (the same solids, occlusion and lens distortion as
-its images) and takes the centroid of the pixels each marker shows. Then:
+its images) and centres the pixels each marker shows as the tracker centres a
+blob (the smallest circle round them, :func:`armcap.refine.blob_centre`). Then:
 
-- *visible part - joint*: that centroid against the true image point of the
+- *visible part - joint*: that centre against the true image point of the
   joint (the band's or glove's centre), mean and standard deviation per
   camera and marker: what no colour tracker can see past;
 - *tracker - visible part*: ``armcap process`` with the simulator's true
   cameras (lens distortion included), its tracked points against the same
-  centroids;
+  centres;
 - the arm directions of that run against the truth (median, 95th
   percentile): the floor that the cameras as tracked set, whatever the
   calibration.
@@ -148,7 +149,7 @@ def main() -> None:
     truth = np.load(folder / "truth.npz")
     start, end = info["motion_range"]
     frames = np.arange(start, end, args.step)
-    centroids = Session("slow", seed=args.seed).marker_centroids(frames)
+    centroids = Session("slow", seed=args.seed).marker_centres(frames)
     image, position = process_true(folder, true_calibration(info))
     joint = truth["image"][frames]
     seen = truth["visible"][frames].astype(bool) & np.isfinite(centroids[..., 0]) & np.isfinite(image[frames][..., 0])

@@ -2,12 +2,15 @@
 
 A band is a short ring round the arm. At a bent elbow, the upper arm and
 the forearm leaving the joint hide the band's inner side, in the crook, and
-what a camera sees of the band is centred toward the outside of the bend
-(at a right angle, with :data:`ELBOW`, 3.2 body units off the joint, less
-where that outside faces the camera). Triangulated as it is, that centre
-makes a bent elbow look more bent, by 4.4-5.4 degrees at 90 in the paper's
-angle check (sec. 6.2; ``bench_calibration.py`` before this model), and the
-segments meeting there turn with it.
+what a camera sees of the band is centred toward the outside of the bend,
+less where that outside faces the camera. The tracker centres a blob on the
+smallest circle round it (:func:`armcap.refine.blob_centre`), which the
+band's outline mostly keeps where the limbs cross it, so what is left is
+small (0.8 body units off the joint at a right angle, with :data:`ELBOW`);
+it was 3.2 units, and a 90-degree elbow read 4.4-5.4 degrees too bent in the
+paper's angle check (sec. 6.2), when blobs were centred on their centroids.
+Triangulated as it is, that centre makes a bent elbow look more bent, and
+the segments meeting there turn with it.
 
 The shift is modelled in 3D, per camera, with two constant coefficients
 (body units):
@@ -19,18 +22,12 @@ hand; ``o = -(u + f) / |u + f|``, the outside of the bend; ``g = 1 + u.f``,
 the bend, 0 straight and 1 at a right angle; ``v``: unit direction from the
 elbow to the camera: the outside facing a camera shows less of the shift).
 A straight arm's band, a shoulder band and a glove are taken at their
-joints: what the cameras see of those is off by amounts that depend on the
-view and that the calibration's bundle adjustment takes into its cameras
-(a model of them, tried and not kept, made the free motion's directions
-worse in the chain fit: on ``bench_calibration.py``'s slow seed 2 session,
-median 2.18 -> 3.38 degrees; inside the adjustment too, it moved the focal
-lengths up to 12% off). The coefficients,
-:data:`ELBOW`, are what bands of 5 cm radius on an average arm give: the
-least squares fit of each elbow band's tracked point minus its joint's true
-image point, on simulated sessions no benchmark scores
-(``python benchmarks/bench_markers.py --bands``: 3.48 -> 2.65 px RMS). The
-terms use directions alone, so any world frame whose unit is the body
-frame's will do.
+joints. The coefficients, :data:`ELBOW`, are what bands of 5 cm radius on
+an average arm give: the least squares fit of each elbow band's tracked
+point minus its joint's true image point, on simulated sessions no
+benchmark scores (``python benchmarks/bench_markers.py --bands``: 1.52 ->
+1.23 px RMS). The terms use directions alone, so any world frame whose unit
+is the body frame's will do.
 
 Pure numpy.
 """
@@ -46,7 +43,7 @@ from armcap.types import FloatArray, check_shape
 __all__ = ["ELBOW", "band_shift", "band_terms", "seen_points"]
 
 #: Elbow band coefficients, body units: outside of the bend, outside of the bend facing the camera.
-ELBOW: FloatArray = np.array([3.20, -3.48])
+ELBOW: FloatArray = np.array([0.80, -2.52])
 ELBOW.setflags(write=False)
 
 

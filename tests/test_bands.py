@@ -46,7 +46,7 @@ def test_an_arm_with_an_unknown_joint_is_seen_at_its_joints() -> None:
     assert seen.shape == (2, 2, 6, 3)
     elbow = CHAINS[0][1]
     np.testing.assert_array_equal(seen[1, :, elbow], np.repeat(BODY[elbow][None], 2, axis=0))
-    assert np.abs(seen[0, :, elbow] - BODY[elbow]).max() > 1.0
+    assert np.abs(seen[0, :, elbow] - BODY[elbow]).max() > 0.5
     np.testing.assert_allclose(seen[1, :, list(CHAINS[1])], seen[0, :, list(CHAINS[1])])  # the left arm as before
 
 
@@ -64,7 +64,7 @@ def test_the_model_moves_bent_elbows_toward_what_the_cameras_show() -> None:
     frames = held[np.linspace(0, len(held) - 1, 6).astype(int)]
     cams = [Camera(c.K[0, 0], c.K[0, 2] + 0.5, c.K[1, 2] + 0.5, c.dist[0], c.dist[1], c.R, c.t / session.unit)
             for c in session.cameras]
-    shown = session.marker_centroids(frames)  # (f, 2, 6, 2)
+    shown = session.marker_centres(frames)  # (f, 2, 6, 2)
     seen = seen_points(session.truth.points3d[frames], np.stack([cam.centre for cam in cams]))  # (f, 2, 6, 3)
     modelled = np.stack([cam.project(seen[:, k].reshape(-1, 3)).reshape(-1, 6, 2) for k, cam in enumerate(cams)], 1)
     elbows = [chain[1] for chain in CHAINS]

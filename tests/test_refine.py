@@ -1,4 +1,4 @@
-"""Blob-centroid refinement: shaded markers drawn with cv2, exact centres asserted."""
+"""Blob-centre refinement: shaded markers drawn with cv2, exact centres asserted."""
 
 import cv2
 import numpy as np
@@ -6,7 +6,7 @@ import pytest
 
 from armcap.colour import ColourModel
 from armcap.markers import INDEX, REFERENCE_COLOURS, parse_colour
-from armcap.refine import BlobRefiner
+from armcap.refine import BlobRefiner, blob_centre
 
 COLOURS = {k: parse_colour(v) for k, v in REFERENCE_COLOURS.items()}
 
@@ -49,8 +49,52 @@ def test_window_at_the_border_and_missing_estimates(refiner):
     est = np.array([[6.0, 48.0], [np.nan, np.nan]])
     out, area = refiner.refine(img, est, [INDEX["left_hand"], INDEX["left_hand"]])
     ys, xs = np.nonzero(np.all(img == COLOURS["left_hand"][::-1], axis=-1))
-    np.testing.assert_allclose(out[0], (xs.mean() + 0.5, ys.mean() + 0.5), atol=0.3)
+    assert abs(out[0, 0] - 5.5) < 0.5 < abs(xs.mean() + 0.5 - 5.5)  # the circle, nearer than the centroid
+    assert out[0, 1] == pytest.approx(50.5, abs=0.3)
     assert np.isnan(out[1]).all() and area[1] == 0
+
+
+def band_behind_an_arm(image, centre, rgb):
+    """A band 40 x 24 px seen side-on, its middle and right side hidden by a 14 px sleeve leaving it."""
+    x, y = centre
+    cv2.rectangle(image, (x - 20, y - 12), (x + 19, y + 11), rgb[::-1], -1)
+    cv2.rectangle(image, (x - 4, y - 7), (x + 40, y + 6), (40, 40, 40), -1)
+
+
+def test_a_band_half_hidden_by_its_arm_is_centred_on_its_outline(refiner):
+    img = np.full((200, 240, 3), 70, np.uint8)
+    band_behind_an_arm(img, (100, 100), COLOURS["left_elbow"])
+    out, area = refiner.refine(img, np.array([[92.0, 99.0]]), [INDEX["left_elbow"]])
+    ys, xs = np.nonzero(np.all(img == COLOURS["left_elbow"][::-1], axis=-1))
+    assert xs.mean() + 0.5 < 96.0  # the crescent's centroid, 5 px off
+    np.testing.assert_allclose(out[0], (100.0, 100.0), atol=1.0)
+    assert area[0] == pytest.approx(len(xs), rel=0.1)
+
+
+def test_a_blob_wider_than_its_marker_gives_its_centroid(refiner):
+    img = np.full((200, 240, 3), 70, np.uint8)
+    band_behind_an_arm(img, (100, 100), COLOURS["left_elbow"])
+    cv2.rectangle(img, (80, 111), (130, 131), COLOURS["left_elbow"][::-1], -1)  # the room, joined below
+    start = np.array([[92.0, 99.0]])
+    wide, _ = refiner.refine(img, start, [INDEX["left_elbow"]], radius=[20.0])
+    free, _ = refiner.refine(img, start, [INDEX["left_elbow"]])
+    ys, xs = np.nonzero(np.all(img == COLOURS["left_elbow"][::-1], axis=-1))
+    inside = (np.abs(xs - 92) < 32) & (np.abs(ys - 99) < 32)  # the blob as the window cuts it
+    np.testing.assert_allclose(wide[0], (xs[inside].mean() + 0.5, ys[inside].mean() + 0.5), atol=1.0)
+    assert free[0, 1] > 108.0 and np.abs(free[0] - wide[0]).max() > 2.0  # unlimited: the circle round both
+    with pytest.raises(ValueError, match="radius"):
+        refiner.refine(img, start, [INDEX["left_elbow"]], radius=[1.0, 2.0])
+
+
+def test_blob_centre():
+    xs, ys = np.meshgrid(np.arange(10), np.arange(4))
+    np.testing.assert_allclose(blob_centre(xs.ravel(), ys.ravel()), (4.5, 1.5), atol=1e-3)
+    keep = (xs.ravel() < 3) | (ys.ravel() == 0)  # a comb: the outline kept, most of the rest gone
+    np.testing.assert_allclose(blob_centre(xs.ravel()[keep], ys.ravel()[keep]), (4.5, 1.5), atol=0.1)
+    np.testing.assert_allclose(blob_centre(xs.ravel(), ys.ravel(), limit=2.0), (4.5, 1.5), atol=1e-9)
+    lop = xs.ravel() < 2
+    np.testing.assert_allclose(blob_centre(xs.ravel()[~lop], ys.ravel()[~lop], limit=1.0),
+                               (xs.ravel()[~lop].mean(), 1.5), atol=1e-6)
 
 
 def test_nearest_blob_when_estimate_falls_between(refiner):
@@ -88,7 +132,7 @@ def test_two_touching_same_coloured_bands_are_split_between_their_markers(refine
     cv2.circle(img, (140, 120), 12, pink, -1)
     cv2.circle(img, (163, 120), 14, pink, -1)  # overlapping: one blob
     joined, _ = refiner.refine(img, np.array([[140.5, 120.5]]), [INDEX["right_shoulder"]])
-    assert joined[0, 0] > 145.0  # the blob's centroid, off both
+    assert joined[0, 0] > 145.0  # the blob's centre, off both
     sides = refiner.split(img, np.array([[139.0, 122.0], [165.0, 119.0]]), INDEX["right_shoulder"])
     assert sides is not None
     centres, area = sides

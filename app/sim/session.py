@@ -256,20 +256,23 @@ class Session:
             self._visible_done[i] = True
         return self._visible[i]
 
-    def marker_centroids(self, frames: npt.ArrayLike) -> FloatArray:
+    def marker_centres(self, frames: npt.ArrayLike) -> FloatArray:
         """Where the centre of what each camera shows of each marker lies, full resolution.
 
         The marker ID buffer of the same solids, occlusion and lens
         distortion as the images, without noise or blur: what no colour
-        tracker can see past.
+        tracker can see past. A marker's pixels are centred as the tracker
+        centres its blob (:func:`armcap.refine.blob_centre`).
 
         Args:
             frames : (f,) int, frame indices.
 
         Returns:
-            (f, 2, 6, 2) float: centroid (corner-origin px) of the pixels each
+            (f, 2, 6, 2) float: centre (corner-origin px) of the pixels each
             marker shows, nan where it shows 20 or fewer.
         """
+        from ..refine import blob_centre
+
         idx = np.asarray(frames, dtype=np.intp).ravel()
         renderers = [Renderer(cam, None, self._desk, step=1, props=self.script.props) for cam in self.cameras]
         out = np.full((len(idx), len(renderers), len(MARKERS), 2), np.nan)
@@ -281,7 +284,7 @@ class Session:
                 for m in range(len(MARKERS)):
                     ys, xs = np.nonzero(shown == m + 3)
                     if len(xs) > 20:
-                        out[n, c, m] = (xs.mean() + 0.5, ys.mean() + 0.5)
+                        out[n, c, m] = blob_centre(xs, ys) + 0.5
         return out
 
     def _all_visible(self) -> BoolArray:
