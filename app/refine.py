@@ -169,9 +169,8 @@ class BlobRefiner:
         _, labels, stats, cents = cv2.connectedComponentsWithStats(masks.reshape(-1, size), connectivity=8)
         # Each blob's core (what :func:`blob_centre` circles): its pixels of nearly the marker's
         # saturation, without lines and specks one sample thin (noise, the edge of clutter).
-        core = np.zeros_like(masks)
-        for t, mk in enumerate(m):
-            core[t, :size] = masks[t, :size] & (hsv[t][..., 1] >= self.core_saturation[mk]).view(np.uint8) * 255
+        core = masks.copy()
+        core[:, :size] &= np.where(hsv[..., 1] >= self.core_saturation[m][:, None, None], 255, 0).astype(np.uint8)
         flat = core.reshape(-1, size)
         core = cv2.dilate(cv2.erode(flat, _CORE, anchor=(0, 0)), _CORE, anchor=(1, 1)).reshape(masks.shape)
         labels = labels.reshape(len(todo), size + 1, size)
