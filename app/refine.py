@@ -18,8 +18,10 @@ centroid lies 5-8 px off the joint. The limbs are narrower than the band, so
 the band's outline survives, and with it the circle round it. Specks and
 lines one sample thin that touch the blob (noise, the edge of a cushion of
 the band's colour, a grey room tinted toward the band's colour by the light)
-would widen the circle: it is taken round the blob's pixels of nearly the
-marker's saturation, opened by a 2 x 2 square. On the
+would widen the circle: it is taken round the blob's pixels of 0.7 of the
+marker's saturation or more, opened by a 2 x 2 square. Every pixel of the
+window is used: the circle follows the blob's edge, which a coarser sampling
+would move by a sample at a time. On the
 simulator's marker ID buffer (every 10th frame of ``slow``, ``angle-check``,
 ``crossing`` and ``punch``, seed 0), the shoulder bands' centroids sat 2.8-8.3
 px RMS from their joints and the circles' centres 0.6-3.9 px; the elbow
@@ -52,13 +54,14 @@ MIN_SATURATION = 0.45
 MIN_VALUE = 0.3
 #: Markers whose reference is less saturated than this have no usable hue: not refined.
 MIN_REFERENCE_SATURATION = 60.0
-#: The window is sampled every this many pixels.
-STEP = 2
+#: The window is sampled every this many pixels (every pixel: a circle round a blob follows
+#: its edge, which coarser samples move by a sample at a time).
+STEP = 1
 #: A blob of fewer samples than this leaves the estimate as it is.
 MIN_AREA = 4
 #: A blob's circle is taken round its pixels of at least this fraction of the marker's saturation
 #: (a grey room tinted by the light passes the blob's own threshold in specks, rarely this one) ...
-CORE_SATURATION = 0.6
+CORE_SATURATION = 0.7
 #: ... and of those, round what an opening by this square (samples) leaves of it (the
 #: union of the squares that fit inside: eroded from one corner, dilated back from the other).
 _CORE = np.ones((2, 2), np.uint8)
@@ -89,8 +92,7 @@ class BlobRefiner:
     Args:
         model: the colour model (its ``reference`` gives H, S, V per marker).
         window: half-size of the search window, px.
-        step: the window is sampled every ``step`` pixels (a centroid of
-            hundreds of samples stays well under a pixel off).
+        step: the window is sampled every ``step`` pixels (:data:`STEP`).
     """
 
     def __init__(self, model: ColourModel, window: int = WINDOW, step: int = STEP) -> None:
@@ -177,6 +179,7 @@ class BlobRefiner:
         tile_of = stats[:, cv2.CC_STAT_TOP] // (size + 1)  # the tile each label lies in
         sizeable = stats[:, cv2.CC_STAT_AREA] >= MIN_AREA
         sizeable[0] = False
+        chosen = np.zeros(len(todo), np.int32)  # each tile's blob label, 0 for none
         for t, k in enumerate(todo):
             local = (centres[k] - (x0[t], y0[t]) - 0.5) / step  # estimate in tile pixels (centre origin)
             col, row = min(max(int(local[0]), 0), size - 1), min(max(int(local[1]), 0), size - 1)
@@ -188,14 +191,23 @@ class BlobRefiner:
                 offset = np.array([0.0, t * (size + 1)])
                 gaps = np.hypot(*(cents[present] - offset - local).T)
                 label = present[int(np.argmin(gaps))]
-            if stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
-                continue
-            ys, xs = np.nonzero((labels[t] == label) & (core[t] > 0))
-            if len(xs) < MIN_AREA:  # all of it thin
-                ys, xs = np.nonzero(labels[t] == label)
+            if stats[label, cv2.CC_STAT_AREA] >= MIN_AREA:
+                chosen[t] = label
+        own = labels == chosen[:, None, None]
+        own &= chosen[:, None, None] > 0
+        # Every tile's blob pixels (its core's, or all of a blob that is all thin), in one pass.
+        tt, yy, xx = np.nonzero(own & (core > 0))
+        bounds = np.searchsorted(tt, np.arange(len(todo) + 1))
+        thin = np.flatnonzero((np.diff(bounds) < MIN_AREA) & (chosen > 0))
+        for t in np.flatnonzero(chosen):
+            k = todo[t]
+            if t in thin:
+                ys, xs = np.nonzero(own[t])
+            else:
+                ys, xs = yy[bounds[t]:bounds[t + 1]], xx[bounds[t]:bounds[t + 1]]
             # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
             out[k] = blob_centre(xs, ys, limit[k] / step) * step + 0.5 + (x0[t], y0[t])
-            area[k] = stats[label, cv2.CC_STAT_AREA] * step * step
+            area[k] = stats[chosen[t], cv2.CC_STAT_AREA] * step * step
         return out, area
 
     def split(self, image: Image, anchors: npt.ArrayLike, marker: int) -> tuple[FloatArray, FloatArray] | None:

@@ -25,8 +25,8 @@ A straight arm's band, a shoulder band and a glove are taken at their
 joints. The coefficients, :data:`ELBOW`, are what bands of 5 cm radius on
 an average arm give: the least squares fit of each elbow band's tracked
 point minus its joint's true image point, on simulated sessions no
-benchmark scores (``python benchmarks/bench_markers.py --bands``: 1.52 ->
-1.23 px RMS). The terms use directions alone, so any world frame whose unit
+benchmark scores (``python benchmarks/bench_markers.py --bands``: 1.23 ->
+0.95 px RMS). The terms use directions alone, so any world frame whose unit
 is the body frame's will do.
 
 Pure numpy.
@@ -43,7 +43,7 @@ from armcap.types import FloatArray, check_shape
 __all__ = ["ELBOW", "band_shift", "band_terms", "seen_points"]
 
 #: Elbow band coefficients, body units: outside of the bend, outside of the bend facing the camera.
-ELBOW: FloatArray = np.array([0.80, -2.52])
+ELBOW: FloatArray = np.array([0.83, -1.98])
 ELBOW.setflags(write=False)
 
 
