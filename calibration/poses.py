@@ -63,6 +63,12 @@ POSE_TARGETS.setflags(write=False)
 POSE_WINDOW = 5
 #: Tracker confidence below which a frame's marker position is not used.
 MIN_CONFIDENCE = 0.5
+#: Views of the free motion whose tracker confidence is under this are left out. The confidence
+#: counts the particles near the reference colour, which a band sharing its colour with another
+#: reaches less under a light unlike the other's: at 0.5 (the poses' threshold), the left elbow of
+#: ``bench_calibration.py``'s slow seed 1 session never reached the adjustment, whose focal
+#: lengths then came out 12-13% long.
+MOTION_CONFIDENCE = 0.3
 #: Fraction of a window's frames that must see a marker reliably.
 MIN_FRACTION = 0.5
 

@@ -18,6 +18,7 @@ import numpy as np
 from .bundle_problem import SEGMENT_NAMES
 from .dlt import CalibrationError
 from .file import Calibration, camera_name
+from .poses import MOTION_CONFIDENCE
 
 #: The elbow angle (degrees) of each pose as asked: straight, straight, straight, bent 90.
 POSE_ANGLES = (180.0, 180.0, 180.0, 90.0)
@@ -119,7 +120,7 @@ def advise(report: CalibrationReport) -> list[str]:
     if unmeasured:
         their = "its" if len(unmeasured) == 1 else "their"
         tips.append(f"advice: the {' and '.join(unmeasured)} could not be measured: {their} markers were not "
-                    "both tracked surely (confidence 0.5 or more) in both cameras during the free motion; keep "
+                    f"both tracked surely (confidence {MOTION_CONFIDENCE} or more) in both cameras during the free motion; keep "
                     "both arms in both cameras' view, check the markers' colours and the light, and calibrate again")
     sides = [(lengths.get("right upper arm"), lengths.get("left upper arm")),
              (lengths.get("right forearm"), lengths.get("left forearm"))]

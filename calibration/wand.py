@@ -23,7 +23,7 @@ from .bundle import MAX_FRAMES, NOMINAL_LENGTHS, SEGMENT_NAMES, SEGMENTS, bundle
 from .camera import Camera, from_dlt, undistort_points
 from .dlt import CalibrationError
 from .file import Calibration, CameraCalibration, now_iso
-from .poses import MIN_CONFIDENCE, POSE_TARGETS
+from .poses import MOTION_CONFIDENCE, POSE_TARGETS
 from .report import CalibrationReport, advise
 from .similarity import apply, body_similarity, to_body
 from .triangulate import triangulate
@@ -189,7 +189,7 @@ def refine_calibration(
     if motion_confidence is not None:
         conf = np.asarray(motion_confidence, dtype=np.float64)
         check_shape(conf, motion.shape[:3], "motion_confidence")
-        motion[conf < MIN_CONFIDENCE] = np.nan
+        motion[conf < MOTION_CONFIDENCE] = np.nan
     sizes = initial.sizes
     start = []
     for k, cam in enumerate(initial.cameras):
