@@ -79,7 +79,9 @@ def test_preview_draws_each_frame_when_the_engine_says_it_is_ready(qtbot) -> Non
     window.show()
     with engine:
         qtbot.waitUntil(lambda: window.frames_drawn >= 20, timeout=20000)
-    assert window.frames_drawn >= 20 and window._seq == engine.latest().seq
+    # The engine's last frame may have been signalled just before it stopped: the preview draws it too.
+    qtbot.waitUntil(lambda: window._seq == engine.latest().seq, timeout=2000)
+    assert window.frames_drawn >= 20
     other = Engine(lambda: SimulatorSource(session), session.colours, particles=100)
     window.set_engine(other)
     assert window._wake not in engine._listeners and window._wake in other._listeners
