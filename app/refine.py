@@ -195,16 +195,14 @@ class BlobRefiner:
                 chosen[t] = label
         own = labels == chosen[:, None, None]
         own &= chosen[:, None, None] > 0
-        # Every tile's blob pixels (its core's, or all of a blob that is all thin), in one pass.
+        # Every tile's blob pixels in its core, in one pass (all of a blob whose core is too thin).
         tt, yy, xx = np.nonzero(own & (core > 0))
         bounds = np.searchsorted(tt, np.arange(len(todo) + 1))
-        thin = np.flatnonzero((np.diff(bounds) < MIN_AREA) & (chosen > 0))
         for t in np.flatnonzero(chosen):
             k = todo[t]
-            if t in thin:
+            ys, xs = yy[bounds[t]:bounds[t + 1]], xx[bounds[t]:bounds[t + 1]]
+            if len(xs) < MIN_AREA:
                 ys, xs = np.nonzero(own[t])
-            else:
-                ys, xs = yy[bounds[t]:bounds[t + 1]], xx[bounds[t]:bounds[t + 1]]
             # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
             out[k] = blob_centre(xs, ys, limit[k] / step) * step + 0.5 + (x0[t], y0[t])
             area[k] = stats[chosen[t], cv2.CC_STAT_AREA] * step * step

@@ -201,7 +201,6 @@ class Tracker:
         self.shown: FloatArray = np.full(k, np.nan)  # blob area against the T-pose's
         self._touching = np.zeros(k, bool)  # split from a same-coloured twin's blob this frame
         self._tpose_area: FloatArray = np.full(k, np.nan)
-        self._widest: FloatArray = np.full(k, np.inf)
         self.follow_light = bool(follow_light)
         self.light: LightingGain | None = None
         self._light_models(np.ones((self.n_cameras, 3)))
@@ -255,7 +254,6 @@ class Tracker:
             sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
             _, area = self._refiners[c].refine(img, found[sl], self.marker_of[sl])
             self._tpose_area[sl] = np.where(area > 0, area, np.nan)
-        self._widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)
 
     def _light_models(self, gains: FloatArray) -> None:
         """Each camera's colour model (and what is built on it) lit by its gain."""
@@ -363,19 +361,20 @@ class Tracker:
         """Move every live estimate to its blob's centre (:mod:`armcap.refine`).
 
         Two same-coloured markers whose bands touch make one blob: both
-        estimates would move to its centroid, which is neither's. On a blob
+        estimates would move to its centre, which is neither's. On a blob
         over :data:`MERGED_SHOWN` of a marker's T-pose area each takes its own
         side of it (:meth:`armcap.refine.BlobRefiner.split`); on a smaller one
         (two bands as far as in the T-pose, or one filter on its twin) two
         estimates on one spot keep their filters' estimates.
         """
         before = self.points.copy()
+        widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)  # no T-pose blob: no limit
         area = np.zeros(len(self.points))
         usable = np.zeros(len(self.points), bool)
         for c, img in enumerate(imgs):
             sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
             self.points[sl], area[sl] = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl],
-                                                                 self._widest[sl])
+                                                                 widest[sl])
             usable[sl] = self._refiners[c].usable[self.marker_of[sl]]
         with np.errstate(invalid="ignore"):
             self.shown[:] = np.where(usable & ~self.lost, area / self._tpose_area, np.nan)
@@ -390,7 +389,7 @@ class Tracker:
             # A hint put it there as likely as not (the other camera's view of the same wrong
             # spot): recovery searches for its blob first.
             self._hint_failed |= drifted
-        # Two same-coloured bands that touch make one blob, whose centroid is neither's. On
+        # Two same-coloured bands that touch make one blob, whose centre is neither's. On
         # a blob big enough for both, each filter takes its own side (from where it last
         # was) and its particles move with it; two estimates on one spot of a smaller blob
         # keep their filters' estimates (:meth:`_fix_duplicates` has decided between them).
