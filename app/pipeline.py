@@ -141,6 +141,8 @@ class Pipeline:
         self._fundamental = fundamental(*self.params) if len(self.params) == 2 and self._pairs else None
         self._previous = np.full((len(MARKERS), 3), np.nan)  # each marker's last two-view 3D position
         self._age = np.full(len(MARKERS), np.inf)  # frames since then
+        self._placed = np.full((len(MARKERS), 3), np.nan)  # each marker's last position, one view or two
+        self._placed_age = np.full(len(MARKERS), np.inf)  # frames since then
         self.lengths = SegmentLengths()  # between the markers, for the checks on them
         self.joint_lengths = SegmentLengths()  # between the joints the chain fit finds (a band is seen off its joint)
 
@@ -197,7 +199,10 @@ class Pipeline:
             state.position, state.error, state.pinhole = x, err, points
             return
         if self._fundamental is not None:
-            last = np.where((self._age <= 3)[:, None], self._previous, np.nan)  # where they just were
+            # Where they just were: from two views, else from one. Without the one-view
+            # positions a marker one camera has lost could be given any blob on its ray.
+            last = np.where((self._age <= 3)[:, None], self._previous, np.nan)
+            last = np.where(np.isnan(last) & (self._placed_age <= 3)[:, None], self._placed, last)
             swaps = find_swaps(self.params, self._fundamental, points, last, self._pairs,
                                self.lengths.lengths, current=x)
             for camera, i, j in swaps:
@@ -227,6 +232,9 @@ class Pipeline:
             x, err, _ = triangulate(self.params, points)
             x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
         err[placed] = np.nan
+        here = np.isfinite(x[:, 0])
+        self._placed[here] = x[here]
+        self._placed_age = np.where(here, 0, self._placed_age + 1)
         expected = self.calibration.distort(project_all(self.params, x))  # (c, 6, 2) tracked pixels
         for m in np.flatnonzero(state.lost.all(axis=0)):
             expected[:, m] = self._locate(int(m), x)
