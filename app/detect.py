@@ -239,7 +239,7 @@ def find_blobs(
     step: int = 1,
     threshold: float = THRESHOLD,
     min_area: int = MIN_AREA,
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Find the blobs of a marker's colour (for recovery, sec. 3.3).
 
     Args:
@@ -255,7 +255,9 @@ def find_blobs(
 
     Returns:
         centres : ``(k, 2) float`` blob centroids; areas : ``(k,) float``
-        in full-resolution pixels; largest first.
+        in full-resolution pixels; reach : ``(k,) float`` half the longer
+        side of each blob's bounding box, px (a band seen end-on is a ring,
+        wider than its area says); largest first.
 
     Raises:
         ValueError: when step is not a positive integer.
@@ -267,7 +269,7 @@ def find_blobs(
     x0, x1 = max(0, int(x0)), min(w, int(x1))
     y0, y1 = max(0, int(y0)), min(h, int(y1))
     if x1 <= x0 or y1 <= y0:
-        return np.zeros((0, 2)), np.zeros(0)
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
     sub = image[y0:y1:step, x0:x1:step]
     mask = model.mask(sub, marker, threshold).astype(np.uint8)
     _, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
@@ -275,5 +277,6 @@ def find_blobs(
     keep = areas >= min_area
     centres = cents[1:][keep] * step + np.array([x0 + 0.5, y0 + 0.5])
     areas = areas[keep]
+    reach = 0.5 * step * stats[1:, [cv2.CC_STAT_WIDTH, cv2.CC_STAT_HEIGHT]][keep].max(axis=1).astype(float)
     order = np.argsort(-areas, kind="stable")
-    return centres[order], areas[order]
+    return centres[order], areas[order], reach[order]

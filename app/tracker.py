@@ -453,7 +453,7 @@ class Tracker:
         return False
 
     def _blobs(self, camera: int, img: Image, marker: int, roi: tuple[int, int, int, int] | None,
-               step: int) -> tuple[FloatArray, FloatArray]:
+               step: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:func:`find_blobs`, once per frame for each camera, colour and region."""
         key = (camera, int(self.model.group[marker]), roi, step)
         if key not in self._blob_cache:
@@ -464,8 +464,8 @@ class Tracker:
     def _free_blob(self, img: Image, k: int, roi: tuple[int, int, int, int] | None, step: int,
                    near: FloatArray | None = None) -> tuple[FloatArray, float] | None:
         """The best unclaimed blob of filter ``k``'s colour: nearest to ``near`` (default its
-        last position), else largest."""
-        centres, areas = self._blobs(k // N_MARKERS, img, int(self.marker_of[k]), roi, step)
+        last position), else largest; its centre and reach (:func:`find_blobs`)."""
+        centres, areas, reach = self._blobs(k // N_MARKERS, img, int(self.marker_of[k]), roi, step)
         radii = np.sqrt(areas / np.pi)
         order = np.arange(len(areas))
         near = self.last[k] if near is None else near
@@ -473,7 +473,7 @@ class Tracker:
             order = np.argsort(np.hypot(*(centres - near).T), kind="stable")
         for i in order:
             if not self._claimed(k, centres[i], radii[i]):
-                return centres[i], float(radii[i])
+                return centres[i], float(reach[i])
         return None
 
     def _recover(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> npt.NDArray[np.intp]:
@@ -488,7 +488,7 @@ class Tracker:
                 # Where the other views put it: on the free blob nearest to that, else right there.
                 blob = self._free_blob(imgs[k // N_MARKERS], k, _box(hint, HINT_SEARCH), 1, near=hint)
                 if blob is not None:
-                    bank.reseed([k], blob[0][None], max(2.0, 0.8 * blob[1]))
+                    bank.reseed([k], blob[0][None], max(2.0, blob[1]))
                 elif not self._claimed(k, hint, 0.0):
                     bank.reseed([k], hint[None], HINT_SPREAD)
                 else:
@@ -507,7 +507,7 @@ class Tracker:
             if blob is None and (self.frame + k) % WIDE_EVERY == 0:
                 blob = self._free_blob(img, k, None, WIDE_STEP)
             if blob is not None:
-                bank.reseed([k], blob[0][None], max(2.0, 0.8 * blob[1]))
+                bank.reseed([k], blob[0][None], max(2.0, blob[1]))
                 reseeded.append(int(k))
             elif np.all(np.isfinite(self.last[k])):
                 bank.reseed([k], self.last[k][None], SEED_RADIUS)  # park at the last position

@@ -114,13 +114,14 @@ def test_find_blobs_centres_and_areas(step: int) -> None:
     b, g, r = COLOURS["right_shoulder"][::-1]
     cv2.rectangle(img, (100, 50), (129, 69), (b, g, r), -1)  # 30 x 20 px
     cv2.circle(img, (400, 300), 10, (b, g, r), -1)
-    centres, areas = find_blobs(img, model, 4, step=step)
+    centres, areas, reach = find_blobs(img, model, 4, step=step)
     assert centres.shape == (2, 2) and areas.shape == (2,)
     np.testing.assert_allclose(centres[0], (115.0, 60.0), atol=0.3 * step)
     np.testing.assert_allclose(centres[1], (400.5, 300.5), atol=0.3 * step)
     assert areas[0] == pytest.approx(600, rel=0.02)
+    np.testing.assert_allclose(reach, (15.0, 10.5), atol=step)  # half the longer side
     # Inside an ROI only the disc remains; outside anything, nothing.
-    c_roi, _ = find_blobs(img, model, 2, roi=(350, 250, 450, 350), step=step)
+    c_roi, _, _ = find_blobs(img, model, 2, roi=(350, 250, 450, 350), step=step)
     np.testing.assert_allclose(c_roi, [(400.5, 300.5)], atol=0.3 * step)
     assert find_blobs(img, model, 0)[0].shape == (0, 2)
     assert find_blobs(img, model, 2, roi=(700, 0, 800, 10))[0].shape == (0, 2)

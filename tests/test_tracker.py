@@ -113,6 +113,28 @@ def test_hidden_marker_is_lost_then_reacquired() -> None:
             assert np.all(state.confidence[:, hidden] > 0.3)
 
 
+def test_a_band_that_comes_back_end_on_is_reacquired_on_its_ring() -> None:
+    """A forearm pointing at the camera shows its band as a ring round the dark sleeve."""
+    scene = Scene(3)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=3)
+    tracker.start(scene.frame(0))
+    band = 1  # right_elbow
+    bgr = COLOURS[MARKERS[band]][::-1]
+    for i in range(60):
+        imgs = scene.frame(i, (band,) if i >= 40 else ())
+        if i >= 45:  # back, end-on: a ring 14 px out, 9 px in, the sleeve inside
+            for cam, img in enumerate(imgs):
+                centre = truth(i, cam)[band]
+                disc(img, centre, 14, bgr)
+                disc(img, centre, 9, (40, 40, 40))
+        state = tracker.update(imgs)
+        if 40 <= i < 45:
+            assert np.all(state.lost[:, band]), i
+        elif i >= 47:  # within two frames of coming back
+            assert not state.lost[:, band].any(), i
+            assert np.all(errors(state.points, i)[:, band] < 3.0), (i, errors(state.points, i)[:, band])
+
+
 def test_shown_says_how_much_of_each_marker_its_blob_shows() -> None:
     scene = Scene(3)
     tracker = Tracker(COLOURS, n_cameras=2, seed=3)
