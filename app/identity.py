@@ -291,7 +291,11 @@ def wrong_views(
     it is the view farther from the projection of the last position. But
     a view that shows only a sliver of its marker (:data:`SLIVER`) while
     the other shows it is the wrong one, and it alone: a limb in front has
-    left that camera the edge of the marker, off its centre.
+    left that camera the edge of the marker, off its centre. Such a view
+    goes once it is :data:`AGREE_PX` off, not ``reject_px``: a hidden
+    marker's filter on a piece of its twin's band, cut in two by a limb in
+    front, meets the other view that well where the two markers lie along
+    one epipolar line.
 
     Args:
         params : (2, 11) float, the two cameras' DLTs.
@@ -316,18 +320,18 @@ def wrong_views(
     check_shape(points, (2, None, 2), "points")
     check_shape(previous, (points.shape[1], 3), "previous")
     wrong = np.zeros(points.shape[:2], bool)
-    with np.errstate(invalid="ignore"):
-        off = error > reject_px
-    if broken is not None:
-        off |= broken & np.isfinite(points).all(axis=2).all(axis=0)
-    bad = np.flatnonzero(off)
-    if not bad.size:
-        return wrong
     sliver = np.zeros_like(wrong)
     if shown is not None:
         check_shape(shown, points.shape[:2], "shown")
         with np.errstate(invalid="ignore"):
             sliver = (shown < SLIVER) & (shown[::-1] >= SLIVER)  # (2, 6): nan compares False
+    with np.errstate(invalid="ignore"):
+        off = (error > reject_px) | (sliver.any(axis=0) & (error > AGREE_PX))
+    if broken is not None:
+        off |= broken & np.isfinite(points).all(axis=2).all(axis=0)
+    bad = np.flatnonzero(off)
+    if not bad.size:
+        return wrong
     one = sliver[:, bad].any(axis=0)
     wrong[:, bad[one]] = sliver[:, bad[one]]  # the sliver goes, and it alone
     bad = bad[~one]

@@ -126,6 +126,28 @@ def test_of_two_views_that_disagree_the_sliver_goes():
     assert wrong_views(p, uv, err, body, NOMINAL, shown=shown)[:, re].tolist() == [False, True]
 
 
+def test_a_sliver_that_disagrees_less_than_the_reject_threshold_still_goes():
+    """A hidden marker's filter on a piece of its twin's cut band meets the other view well enough for a full view."""
+    from armcap.calibration.triangulate import triangulate
+    from armcap.identity import AGREE_PX, REJECT_PX, SLIVER, wrong_views
+
+    p = params()
+    body = POSE_TARGETS[3]
+    re = INDEX["right_elbow"]
+    uv = project(body)
+    uv[0, re] += [0.0, 16.0]  # across the epipolar lines: the views meet AGREE_PX..REJECT_PX off
+    _, err, _ = triangulate(p, uv)
+    assert AGREE_PX < err[re] < REJECT_PX
+    shown = np.ones((2, 6))
+    assert not wrong_views(p, uv, err, body, NOMINAL, shown=shown).any()  # two full views: kept
+    shown[0, re] = 0.5 * SLIVER
+    wrong = wrong_views(p, uv, err, body, NOMINAL, shown=shown)
+    assert np.flatnonzero(wrong[:, re]).tolist() == [0] and wrong.sum() == 1
+    uv = project(body)  # a sliver whose views agree stays
+    _, err, _ = triangulate(p, uv)
+    assert not wrong_views(p, uv, err, body, NOMINAL, shown=shown).any()
+
+
 def test_a_marker_on_its_twin_in_3d_is_the_one_that_misfits_its_chain():
     """The left elbow's filters stayed on the right shoulder after the elbow passed in front of it."""
     from armcap.identity import CROWDED, crowded_twins
