@@ -345,7 +345,7 @@ class Tracker:
         self._fix_duplicates(good)
         live = ~self.lost
         self.points[~live] = np.nan
-        self._refine(imgs)  # may drop a filter that has left its marker's colour
+        self._refine(imgs, good)  # may drop a filter that has left its marker's colour, or sits on its twin's blob
         live = ~self.lost
         self.last[live] = self.points[live]
         self.confidence[:] = np.where(live, np.minimum(1.0, good / (CONFIDENT_FRACTION * self.n_particles)), 0.0)
@@ -357,15 +357,16 @@ class Tracker:
             shown=self.shown.reshape(c, N_MARKERS).copy(),
         )
 
-    def _refine(self, imgs: list[Image]) -> None:
+    def _refine(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> None:
         """Move every live estimate to its blob's centre (:mod:`armcap.refine`).
 
         Two same-coloured markers whose bands touch make one blob: both
         estimates would move to its centre, which is neither's. On a blob
         over :data:`MERGED_SHOWN` of a marker's T-pose area each takes its own
-        side of it (:meth:`armcap.refine.BlobRefiner.split`); on a smaller one
-        (two bands as far as in the T-pose, or one filter on its twin) two
-        estimates on one spot keep their filters' estimates.
+        side of it (:meth:`armcap.refine.BlobRefiner.split`); a smaller one is
+        one marker's, and of two filters on it the one that came from farther
+        is lost (as in :meth:`_fix_duplicates`): a filter whose marker went
+        fast or hidden slides onto its twin's band, off the twin's estimate.
         """
         before = self.points.copy()
         widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)  # no T-pose blob: no limit
@@ -391,8 +392,7 @@ class Tracker:
             self._hint_failed |= drifted
         # Two same-coloured bands that touch make one blob, whose centre is neither's. On
         # a blob big enough for both, each filter takes its own side (from where it last
-        # was) and its particles move with it; two estimates on one spot of a smaller blob
-        # keep their filters' estimates (:meth:`_fix_duplicates` has decided between them).
+        # was) and its particles move with it; a smaller blob is one marker's.
         bank = self._require()
         self._touching[:] = False
         for ka, kb in zip(*self._twins):
@@ -412,8 +412,9 @@ class Tracker:
                     bank.state[k, :, :2] += (centre - before[k]).astype(np.float32)  # the particles with it
                     self.points[k] = centre
                     self.shown[k] = pixels / self._tpose_area[k]
-            elif gap < OCCUPIED_MARGIN:
-                self.points[[ka, kb]] = before[[ka, kb]]
+            elif gap < OCCUPIED_MARGIN:  # one blob, too small for both: it is one marker's
+                k = self._newcomer(ka, kb, good)
+                self.lost[k], self.points[k] = True, np.nan
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""
@@ -540,13 +541,16 @@ class Tracker:
             if self._touching[ka] and self._touching[kb]:
                 continue  # two bands that touch, split last frame: each keeps its side (:meth:`_refine`)
             if not (self.lost[ka] or self.lost[kb]):
-                spot = 0.5 * (self.points[ka] + self.points[kb])
-                came_a = np.hypot(*(self.last[ka] - spot))
-                came_b = np.hypot(*(self.last[kb] - spot))
-                if not np.isfinite(came_a) or not np.isfinite(came_b):  # no history: keep the stronger
-                    self.lost[kb if good[kb] <= good[ka] else ka] = True
-                else:
-                    self.lost[ka if came_a > came_b else kb] = True
+                self.lost[self._newcomer(ka, kb, good)] = True
+
+    def _newcomer(self, ka: int, kb: int, good: npt.NDArray[np.intp]) -> int:
+        """Of two filters on one spot, the one that came from farther (without history, the weaker)."""
+        spot = 0.5 * (self.points[ka] + self.points[kb])
+        came_a = np.hypot(*(self.last[ka] - spot))
+        came_b = np.hypot(*(self.last[kb] - spot))
+        if not np.isfinite(came_a) or not np.isfinite(came_b):
+            return int(kb if good[kb] <= good[ka] else ka)
+        return int(ka if came_a > came_b else kb)
 
     # -- hooks ----------------------------------------------------------------
 

@@ -154,6 +154,32 @@ def test_shown_says_how_much_of_each_marker_its_blob_shows() -> None:
             assert np.all(state.shown[:, 5] > 0.8), (i, state.shown)
 
 
+def test_of_two_filters_on_one_blob_the_one_that_came_from_farther_leaves() -> None:
+    """A filter that slid onto one end of its twin's band, seen side-on: the band is the twin's."""
+    rs, le = 2, 4  # both pink
+    scene = Scene(4)
+
+    def frame() -> list[np.ndarray]:
+        imgs = scene.frame(0, hide=(rs,))
+        for cam, img in enumerate(imgs):
+            x, y = truth(0, cam)[rs]
+            cv2.rectangle(img, (int(x) - 22, int(y) - 6), (int(x) + 21, int(y) + 5), COLOURS[MARKERS[rs]][::-1], -1)
+        return imgs
+
+    tracker = Tracker(COLOURS, n_cameras=2, seed=4)
+    tracker.start(frame())
+    for _ in range(5):
+        tracker.update(frame())
+    band = truth(0, 0)[rs]
+    tracker.reseed(0, le, band + [16.0, 0.0], spread=2.0)  # on the band's end, far from the band's filter
+    state = tracker.update(frame())
+    assert np.hypot(*(state.points[0, rs] - band)) < 1.5  # the shoulder keeps its band
+    assert state.lost[0, le] and np.isnan(state.points[0, le]).all()
+    for _ in range(3):  # and the elbow's filter finds its own disc
+        state = tracker.update(frame())
+    assert np.hypot(*(state.points[0, le] - truth(0, 0)[le])) < 1.5
+
+
 def test_shared_colour_is_not_reseeded_onto_its_twin() -> None:
     # right_shoulder (pink) hidden for good: its filter must not jump onto
     # left_elbow, the other pink marker, which another filter tracks.
