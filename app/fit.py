@@ -17,8 +17,9 @@ A bent elbow's band is seen toward the outside of the bend
 that camera sees it, so the fit returns the joint. A view of a marker
 that shows little of itself (an elbow behind its glove, a shoulder behind a
 punching arm: the tracker still finds the sliver left, some pixels off) counts
-for less: its sigma grows as its blob shrinks below :data:`SHOWN_FULL` of
-its T-pose area (:func:`view_weight`). The
+for less: its weight falls with the square of its blob's share below
+:data:`SHOWN_FULL` of its T-pose area (:func:`view_weight`), so that a
+sliver's offset, which both cameras can share, does not set the depth. The
 triangulated positions start the fit; an arm with a marker that no
 camera sees is left as it is. Views on the wrong spot are not this module's
 business: :func:`armcap.identity.wrong_views` has dropped them before.
@@ -45,8 +46,8 @@ SIGMA.setflags(write=False)
 LENGTH_SIGMA = 3.0
 #: A view whose blob has at least this fraction of its T-pose area counts in full ...
 SHOWN_FULL = 0.7
-#: ... and one that shows less, down to this factor (its sigma times up to 10).
-SHOWN_FLOOR = 0.1
+#: ... and one that shows less by the square of its share, down to this factor (its sigma times up to 50).
+SHOWN_FLOOR = 0.02
 #: Gauss-Newton iterations.
 ITERATIONS = 4
 #: Levenberg damping, relative to the normal matrix's diagonal.
@@ -65,7 +66,7 @@ def view_weight(shown: npt.ArrayLike) -> FloatArray:
         weighted residual (1 where unknown).
     """
     s = np.asarray(shown, dtype=np.float64)
-    return np.where(np.isnan(s), 1.0, np.clip(s / SHOWN_FULL, SHOWN_FLOOR, 1.0))
+    return np.where(np.isnan(s), 1.0, np.clip((s / SHOWN_FULL) ** 2, SHOWN_FLOOR, 1.0))
 
 
 def view_confidence(confidence: npt.ArrayLike, shown: npt.ArrayLike) -> FloatArray:

@@ -55,19 +55,19 @@ def test_a_view_that_shows_little_of_its_marker_counts_for_less(stereo_dlt: np.n
     full = fit_chains(params, image, start[None], _lengths(BODY), shown=shown)[0]
     shown[0, 0, 1] = 0.2
     sliver = fit_chains(params, image, start[None], _lengths(BODY), shown=shown)[0]
-    assert np.linalg.norm(sliver[1] - BODY[1]) < 0.5 * np.linalg.norm(full[1] - BODY[1])
+    assert np.linalg.norm(sliver[1] - BODY[1]) < 0.25 * np.linalg.norm(full[1] - BODY[1])
     unknown = fit_chains(params, image, start[None], _lengths(BODY), shown=np.full((1, 2, 6), np.nan))[0]
     np.testing.assert_allclose(unknown, full)  # not measured: in full
 
 
 def test_view_weight_is_full_from_the_threshold_and_floored_below() -> None:
     w = view_weight([np.nan, 2.0, SHOWN_FULL, SHOWN_FULL / 2, 0.0])
-    np.testing.assert_allclose(w, [1.0, 1.0, 1.0, 0.5, SHOWN_FLOOR])
+    np.testing.assert_allclose(w, [1.0, 1.0, 1.0, 0.25, SHOWN_FLOOR])
 
 
 def test_view_confidence_lowers_a_sliver_view_only() -> None:
     conf = np.array([[0.9, 0.8, 0.0], [0.6, 1.0, 0.7]])
-    shown = np.array([[1.0, SHOWN_FULL / 4, np.nan], [np.nan, 0.0, SHOWN_FULL]])
+    shown = np.array([[1.0, SHOWN_FULL / 2, np.nan], [np.nan, 0.0, SHOWN_FULL]])
     np.testing.assert_allclose(view_confidence(conf, shown), [[0.9, 0.2, 0.0], [0.6, SHOWN_FLOOR, 0.7]])
 
 
