@@ -186,7 +186,12 @@ def find_swaps(
     of the four labellings of the pair (as tracked, swapped in either
     camera, swapped in both) is costed by how well it fits the body
     (:func:`_labelling_costs`), and the cheapest is taken when it beats the
-    labels as tracked by :data:`SWAP_MARGIN` and :data:`FIT_RATIO`.
+    labels as tracked by :data:`SWAP_MARGIN` and :data:`FIT_RATIO`. A
+    labelling that hands a camera's one view of the pair to the marker that
+    camera lost is taken only when the labels as tracked misfit by more than
+    twice :data:`MISFIT`: the lost marker is placed from one view, and a
+    shoulder seen as two slivers sits off in depth, so smaller gains say
+    nothing.
 
     Args:
         params : (2, 11) float, the two cameras' DLTs.
@@ -223,6 +228,9 @@ def find_swaps(
         if not np.isfinite(costs[0]) or not np.isfinite(costs[1:]).any():  # nothing to compare
             continue
         best = int(np.nanargmin(costs))
+        handed = not np.all(seen[[c for c in range(2) if LABELLINGS[best][c]]])
+        if handed and not costs[0] > 2 * MISFIT:
+            continue
         if best and costs[best] < costs[0] - SWAP_MARGIN and costs[best] < FIT_RATIO * costs[0]:
             swaps += [(c, i, j) for c in range(2) if LABELLINGS[best][c]]
     return swaps

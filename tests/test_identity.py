@@ -72,6 +72,32 @@ def test_one_lost_twin_on_the_others_blob():
     assert swaps == [(0, RS, LE)]
 
 
+def test_a_view_is_not_handed_to_a_lost_twin_unless_the_labels_misfit_clearly():
+    """A frame of a simulated calibration (pose 2): the right shoulder, its band cut by the arm in
+    front, is seen by camera 0 alone as tracked; the left elbow is lost there, and camera 1 sees it
+    on one epipolar line with the shoulder. Handing it the shoulder's view fits the body a little
+    better, because the shoulder's two slivers put it off in depth: it is still the shoulder's."""
+    p = np.array([[1.0917, -0.020347, -0.962786, 319.374551, -0.117788, -1.160564, -0.662672, 255.958269,
+                   -0.000269, 0.000094, -0.002648],
+                  [1.329904, -0.025868, -0.609136, 313.645969, 0.084751, -1.154414, -0.688206, 264.602912,
+                   0.000544, 0.000096, -0.002619]])
+    nan = np.nan
+    points = np.array([[[198.335656, 261.534423], [237.690504, 259.756863], [262.983757, 251.004295],
+                        [nan, nan], [nan, nan], [372.676366, 256.923792]],
+                       [[269.689288, 268.212155], [252.914306, 267.029779], [242.875334, 267.037923],
+                        [370.643162, 262.57646], [398.357391, 261.767284], [442.039142, 261.161838]]])
+    previous = np.array([[-49.103078, 0.633303, 147.815414], [-53.598232, -0.021713, 59.626185],
+                         [-53.746736, 3.355663, -18.995622], [nan, nan, nan], [nan, nan, nan],
+                         [41.585157, -0.740982, 151.306293]])
+    lengths = np.array([100.526896, 72.123897, 74.323021, 72.795491, 75.290537])
+    pairs = [(1, 3), (RS, LE)]
+    assert find_swaps(p, fundamental(*p), points, previous, pairs, lengths) == []
+    # The shoulder's filter on the elbow's own blob in camera 0 misfits clearly: that view is handed.
+    moved = points.copy()
+    moved[0, RS] = (378.0, 254.0)  # where camera 0 sees the left elbow
+    assert find_swaps(p, fundamental(*p), moved, previous, pairs, lengths) == [(0, RS, LE)]
+
+
 def test_a_view_on_something_else_is_the_one_dropped():
     """Camera 1's right-hand filter sits on a red mug: camera 1 is wrong, camera 0 is not."""
     from armcap.calibration.triangulate import triangulate
