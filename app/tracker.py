@@ -367,6 +367,9 @@ class Tracker:
         one marker's, and of two filters on it the one that came from farther
         is lost (as in :meth:`_fix_duplicates`): a filter whose marker went
         fast or hidden slides onto its twin's band, off the twin's estimate.
+        Unless recovery's stricter colours see two blobs there, one under each
+        filter: two bands that a shaded rim joins, which keep their filters'
+        estimates and show nothing the 3D can weigh (``shown`` 0).
         """
         before = self.points.copy()
         widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)  # no T-pose blob: no limit
@@ -412,6 +415,11 @@ class Tracker:
                     bank.state[k, :, :2] += (centre - before[k]).astype(np.float32)  # the particles with it
                     self.points[k] = centre
                     self.shown[k] = pixels / self._tpose_area[k]
+            elif gap < OCCUPIED_MARGIN and self._apart(imgs[cam], ka, kb, before):
+                # Two bands that only the refining colours join: each filter keeps its estimate,
+                # and neither view says how much of its marker it shows (the 3D gives them no weight).
+                self.points[[ka, kb]] = before[[ka, kb]]
+                self.shown[[ka, kb]] = 0.0
             elif gap < OCCUPIED_MARGIN:  # one blob, too small for both: it is one marker's
                 k = self._newcomer(ka, kb, good)
                 self.lost[k], self.points[k] = True, np.nan
@@ -542,6 +550,17 @@ class Tracker:
                 continue  # two bands that touch, split last frame: each keeps its side (:meth:`_refine`)
             if not (self.lost[ka] or self.lost[kb]):
                 self.lost[self._newcomer(ka, kb, good)] = True
+
+    def _apart(self, img: Image, ka: int, kb: int, points: FloatArray) -> bool:
+        """Whether two same-coloured filters' ``points`` lie on two blobs of recovery's stricter
+        colours (each within its blob's reach, :func:`armcap.detect.find_blobs`)."""
+        mid = 0.5 * (points[ka] + points[kb])
+        centres, _, reach = self._blobs(ka // N_MARKERS, img, int(self.marker_of[ka]), _box(mid, NEAR_SEARCH), 1)
+        if len(centres) < 2:
+            return False
+        gaps = np.hypot(*(points[[ka, kb], None, :] - centres[None]).transpose(2, 0, 1))  # (2, blobs)
+        own = np.argmin(gaps, axis=1)
+        return bool(own[0] != own[1] and np.all(gaps[[0, 1], own] <= reach[own]))
 
     def _newcomer(self, ka: int, kb: int, good: npt.NDArray[np.intp]) -> int:
         """Of two filters on one spot, the one that came from farther (without history, the weaker)."""

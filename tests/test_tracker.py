@@ -180,6 +180,45 @@ def test_of_two_filters_on_one_blob_the_one_that_came_from_farther_leaves() -> N
     assert np.hypot(*(state.points[0, le] - truth(0, 0)[le])) < 1.5
 
 
+def test_two_same_coloured_bands_joined_by_shading_keep_their_filters() -> None:
+    """The left elbow's band under the right shoulder's, both half hidden, a shaded rim between them.
+
+    The rim is the refining colours' but not recovery's: the two bands make one blob for
+    the one and two blobs for the other. Both filters keep their estimates, on their own
+    bands, and neither view claims to show its marker (the 3D gives them no weight). (Their
+    particles, free to roam both bands, then drift toward the rim: a frame or two later one
+    filter is dropped as on one blob.)
+    """
+    rs, le = 2, 4  # both pink
+    pink = COLOURS[MARKERS[rs]][::-1]
+    shade = tuple(int(0.45 * c) for c in pink)  # inside the refining HSV box, eq. 2 distance ~80
+    scene = Scene(5)
+    shoulder = [BASE[rs] + cam * np.array([5.0, 10.0]) for cam in range(2)]
+    elbow = [s + (0.0, 26.0) for s in shoulder]
+
+    def joined() -> list[np.ndarray]:
+        imgs = scene.frame(0, hide=(rs, le))
+        for cam, img in enumerate(imgs):
+            top, low = shoulder[cam], elbow[cam]
+            cv2.rectangle(img, (int(top[0]) - 4, int(top[1]) + 6), (int(low[0]) + 4, int(low[1]) - 7), shade, -1)
+            disc(img, top, 8, pink)
+            disc(img, low, 9, pink)
+        return imgs
+
+    tracker = Tracker(COLOURS, n_cameras=2, seed=5)
+    tracker.start(scene.frame(0))
+    for cam in range(2):
+        tracker.reseed(cam, rs, shoulder[cam], spread=3.0)
+        tracker.reseed(cam, le, elbow[cam], spread=3.0)
+    state = tracker.update(joined())
+    assert not state.lost[:, [rs, le]].any()
+    for cam in range(2):  # each on its own band's side of the rim
+        assert np.hypot(*(state.points[cam, rs] - shoulder[cam])) < 8.0, state.points[cam]
+        assert np.hypot(*(state.points[cam, le] - elbow[cam])) < 8.0, state.points[cam]
+        assert state.points[cam, rs, 1] < state.points[cam, le, 1] - 6.0, state.points[cam]
+    assert np.all(state.shown[:, [rs, le]] == 0.0), state.shown
+
+
 def test_shared_colour_is_not_reseeded_onto_its_twin() -> None:
     # right_shoulder (pink) hidden for good: its filter must not jump onto
     # left_elbow, the other pink marker, which another filter tracks.
