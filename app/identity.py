@@ -228,7 +228,7 @@ def find_swaps(
         if not np.isfinite(costs[0]) or not np.isfinite(costs[1:]).any():  # nothing to compare
             continue
         best = int(np.nanargmin(costs))
-        handed = not np.all(seen[[c for c in range(2) if LABELLINGS[best][c]]])
+        handed = not seen[list(LABELLINGS[best])].all()  # a swapped camera sees one of the pair
         if handed and not costs[0] > 2 * MISFIT:
             continue
         if best and costs[best] < costs[0] - SWAP_MARGIN and costs[best] < FIT_RATIO * costs[0]:

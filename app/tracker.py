@@ -415,14 +415,15 @@ class Tracker:
                     bank.state[k, :, :2] += (centre - before[k]).astype(np.float32)  # the particles with it
                     self.points[k] = centre
                     self.shown[k] = pixels / self._tpose_area[k]
-            elif gap < OCCUPIED_MARGIN and self._apart(imgs[cam], ka, kb, before):
-                # Two bands that only the refining colours join: each filter keeps its estimate,
-                # and neither view says how much of its marker it shows (the 3D gives them no weight).
-                self.points[[ka, kb]] = before[[ka, kb]]
-                self.shown[[ka, kb]] = 0.0
-            elif gap < OCCUPIED_MARGIN:  # one blob, too small for both: it is one marker's
-                k = self._newcomer(ka, kb, good)
-                self.lost[k], self.points[k] = True, np.nan
+            elif gap < OCCUPIED_MARGIN:
+                if self._apart(imgs[cam], ka, kb, before):
+                    # Two bands that only the refining colours join: each filter keeps its estimate,
+                    # and neither view says how much of its marker it shows (the 3D gives them no weight).
+                    self.points[[ka, kb]] = before[[ka, kb]]
+                    self.shown[[ka, kb]] = 0.0
+                else:  # one blob, too small for both: it is one marker's
+                    k = self._newcomer(ka, kb, good)
+                    self.lost[k], self.points[k] = True, np.nan
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""
