@@ -29,7 +29,12 @@ bands' 3.1-5.7 px and 1.0-1.5 px; the gloves' 1.0-2.6 px and 0.6-1.3 px. A
 blob wider than one marker can be (the room's colour under a changed light
 joined to it) gives its centroid instead.
 
-All windows of a camera are cut, converted, tested and labelled in one go.
+All windows of a camera are cut, converted and tested in one go; the blob
+under each estimate is flood-filled from it, and its circle is taken round
+the ends of its rows (the corners of its convex hull are among them), which
+gives the circle round all its pixels. Against labelling all windows at once
+and circling every pixel, a call on the `slow` scenario went from 0.71 to
+0.44 ms.
 
 Two same-coloured bands that touch in the image make one blob, whose
 centre is neither's: :meth:`BlobRefiner.split` gives each its own side.
@@ -65,6 +70,8 @@ CORE_SATURATION = 0.7
 #: ... and of those, round what an opening by this square (samples) leaves of it (the
 #: union of the squares that fit inside: eroded from one corner, dilated back from the other).
 _CORE = np.ones((2, 2), np.uint8)
+#: What a tile's blob under an estimate is flood-filled with (its mask is 0 or 255).
+_FILLED = 128
 
 
 def blob_centre(xs: npt.ArrayLike, ys: npt.ArrayLike, limit: float = np.inf) -> FloatArray:
@@ -163,49 +170,58 @@ class BlobRefiner:
             return out, area
         hsv = cv2.cvtColor(tiles.reshape(-1, size, 3), cv2.COLOR_BGR2HSV).reshape(tiles.shape)
         m = markers[todo]
-        # One mask image: the tiles stacked, each followed by an empty separator row,
-        # so a single connected-component pass labels every tile's blobs apart.
+        # The tiles' masks stacked, each followed by an empty row, so one morphology pass
+        # treats every tile apart.
         masks = np.zeros((len(todo), size + 1, size), np.uint8)
         for t, mk in enumerate(m):
             masks[t, :size] = self._mask(hsv[t], mk)
-        _, labels, stats, cents = cv2.connectedComponentsWithStats(masks.reshape(-1, size), connectivity=8)
         # Each blob's core (what :func:`blob_centre` circles): its pixels of nearly the marker's
         # saturation, without lines and specks one sample thin (noise, the edge of clutter).
         core = masks.copy()
-        core[:, :size] &= np.where(hsv[..., 1] >= self.core_saturation[m][:, None, None], 255, 0).astype(np.uint8)
+        core[:, :size] &= (hsv[..., 1] >= self.core_saturation[m][:, None, None]).view(np.uint8)
         flat = core.reshape(-1, size)
         core = cv2.dilate(cv2.erode(flat, _CORE, anchor=(0, 0)), _CORE, anchor=(1, 1)).reshape(masks.shape)
-        labels = labels.reshape(len(todo), size + 1, size)
-        tile_of = stats[:, cv2.CC_STAT_TOP] // (size + 1)  # the tile each label lies in
-        sizeable = stats[:, cv2.CC_STAT_AREA] >= MIN_AREA
-        sizeable[0] = False
-        chosen = np.zeros(len(todo), np.int32)  # each tile's blob label, 0 for none
+        # Each tile's blob: the one under the estimate (filled from it), else the nearest
+        # sizeable one (by centroid) in its tile.
+        own = np.zeros(masks.shape, bool)
         for t, k in enumerate(todo):
             local = (centres[k] - (x0[t], y0[t]) - 0.5) / step  # estimate in tile pixels (centre origin)
             col, row = min(max(int(local[0]), 0), size - 1), min(max(int(local[1]), 0), size - 1)
-            label = labels[t, row, col]
-            if label == 0:  # estimate between blobs: the nearest sizeable one in this tile
-                present = np.flatnonzero(sizeable & (tile_of == t))
-                if present.size == 0:
+            tile = masks[t, :size]
+            if tile[row, col]:
+                pixels = cv2.floodFill(tile, None, (col, row), _FILLED, flags=8)[0]
+                blob = tile == _FILLED
+            else:
+                n, labels, stats, cents = cv2.connectedComponentsWithStats(tile, connectivity=8)
+                big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
+                if big.size == 0:
                     continue
-                offset = np.array([0.0, t * (size + 1)])
-                gaps = np.hypot(*(cents[present] - offset - local).T)
-                label = present[int(np.argmin(gaps))]
-            if stats[label, cv2.CC_STAT_AREA] >= MIN_AREA:
-                chosen[t] = label
-        own = labels == chosen[:, None, None]
-        own &= chosen[:, None, None] > 0
-        # Every tile's blob pixels in its core, in one pass (all of a blob whose core is too thin).
-        tt, yy, xx = np.nonzero(own & (core > 0))
-        bounds = np.searchsorted(tt, np.arange(len(todo) + 1))
-        for t in np.flatnonzero(chosen):
+                label = big[int(np.argmin(np.hypot(*(cents[big] - local).T)))]
+                pixels, blob = stats[label, cv2.CC_STAT_AREA], labels == label
+            if pixels >= MIN_AREA:
+                own[t, :size] = blob
+                area[k] = pixels * step * step
+        circled = own & (core > 0)
+        # The smallest circle round a set of pixels touches only its convex hull, whose corners
+        # are each the leftmost or rightmost pixel of their row: circle those, two a row.
+        tt, rr = np.nonzero(circled.any(axis=2))
+        ends = np.stack([circled[tt, rr].argmax(axis=1), size - 1 - circled[tt, rr, ::-1].argmax(axis=1)], axis=1)
+        rim = np.stack([ends, np.repeat(rr[:, None], 2, axis=1)], axis=2).reshape(-1, 2).astype(np.float32)
+        bounds = 2 * np.searchsorted(tt, np.arange(len(todo) + 1))
+        for t in np.flatnonzero(area[todo] > 0):
             k = todo[t]
-            ys, xs = yy[bounds[t]:bounds[t + 1]], xx[bounds[t]:bounds[t + 1]]
-            if len(xs) < MIN_AREA:
+            pts = rim[bounds[t]:bounds[t + 1]]
+            if len(pts):
+                (cx, cy), spread = cv2.minEnclosingCircle(pts)
+                centre = np.array([cx, cy])
+                if spread > limit[k] / step:  # wider than one marker: the core's centroid (blob_centre)
+                    ys, xs = np.nonzero(circled[t])
+                    centre = np.array([xs.mean(), ys.mean()])
+            else:  # a core too thin for the opening: the whole blob
                 ys, xs = np.nonzero(own[t])
+                centre = blob_centre(xs, ys, limit[k] / step)
             # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
-            out[k] = blob_centre(xs, ys, limit[k] / step) * step + 0.5 + (x0[t], y0[t])
-            area[k] = stats[chosen[t], cv2.CC_STAT_AREA] * step * step
+            out[k] = centre * step + 0.5 + (x0[t], y0[t])
         return out, area
 
     def split(self, image: Image, anchors: npt.ArrayLike, marker: int) -> tuple[FloatArray, FloatArray] | None:

@@ -97,6 +97,27 @@ def test_blob_centre():
                                (xs.ravel()[~lop].mean(), 1.5), atol=1e-6)
 
 
+def test_circle_round_row_ends_is_the_circle_round_every_pixel(refiner):
+    rng = np.random.default_rng(3)
+    colour = COLOURS["right_elbow"][::-1]
+    for _ in range(20):
+        img = np.full((160, 160, 3), 70, np.uint8)
+        corners = rng.uniform(55, 105, size=(7, 2)).astype(np.int32)  # an irregular, often concave blob
+        cv2.fillPoly(img, [corners], colour)
+        cv2.circle(img, tuple(int(v) for v in corners[0]), 6, colour, -1)
+        inside = np.all(img == colour, axis=-1).astype(np.uint8)
+        ys, xs = np.nonzero(inside)
+        start = np.array([[xs[len(xs) // 2] + 0.5, ys[len(ys) // 2] + 0.5]])
+        out, area = refiner.refine(img, start, [INDEX["right_elbow"]])
+        # What the refiner circles: the opened blob, in the window (both cut alike).
+        x0, y0 = int(start[0, 0]) - 32, int(start[0, 1]) - 32
+        core = cv2.dilate(cv2.erode(inside[y0:y0 + 64, x0:x0 + 64], np.ones((2, 2), np.uint8), anchor=(0, 0)),
+                          np.ones((2, 2), np.uint8), anchor=(1, 1))
+        cy, cx = np.nonzero(core)
+        np.testing.assert_allclose(out[0], blob_centre(cx, cy) + 0.5 + (x0, y0), atol=1e-3)
+        assert area[0] == np.count_nonzero(inside[y0:y0 + 64, x0:x0 + 64])
+
+
 def test_nearest_blob_when_estimate_falls_between(refiner):
     img = np.full((120, 160, 3), 60, np.uint8)
     cv2.circle(img, (50, 60), 8, COLOURS["left_elbow"][::-1], -1)
