@@ -224,6 +224,30 @@ class BlobRefiner:
             out[k] = centre * step + 0.5 + (x0[t], y0[t])
         return out, area
 
+    def blobs(self, image: Image, roi: tuple[int, int, int, int], marker: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The blobs of a marker's colour in a region, by the refining colours (shading kept).
+
+        Args:
+            image: the ``(h, w, 3) uint8`` BGR frame.
+            roi: ``(x0, y0, x1, y1)`` pixel bounds (clipped to the image).
+            marker: the marker.
+
+        Returns:
+            centres : (k, 2) float; areas : (k,) float px; reach : (k,) float,
+            half the longer side of each blob's bounding box, px; blobs of
+            :data:`MIN_AREA` pixels or more (none for an unusable colour).
+        """
+        h, w = image.shape[:2]
+        x0, y0 = max(0, int(roi[0])), max(0, int(roi[1]))
+        x1, y1 = min(w, int(roi[2])), min(h, int(roi[3]))
+        if not self.usable[marker] or x1 <= x0 or y1 <= y0:
+            return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
+        mask = self._mask(cv2.cvtColor(image[y0:y1, x0:x1], cv2.COLOR_BGR2HSV), marker)
+        _, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        keep = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
+        reach = 0.5 * np.maximum(stats[keep, cv2.CC_STAT_WIDTH], stats[keep, cv2.CC_STAT_HEIGHT]).astype(float)
+        return cents[keep] + (x0 + 0.5, y0 + 0.5), stats[keep, cv2.CC_STAT_AREA].astype(float), reach
+
     def split(self, image: Image, anchors: npt.ArrayLike, marker: int) -> tuple[FloatArray, FloatArray] | None:
         """The two sides of one blob that two same-coloured markers share.
 

@@ -21,7 +21,12 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    and colour. A blob that another filter of the same colour
    sits on, or that is nearer to another such filter's position than to
    this filter's last position, is skipped; on a
-   free blob the filter is reseeded and measured again. Two live filters
+   free blob the filter is reseeded and measured again. Where recovery's
+   colours find nothing near its last position, a blob of the refining
+   colours (:meth:`armcap.refine.BlobRefiner.blobs`: hue and saturation,
+   shading kept) that shows a quarter of the marker and that no other live
+   filter, of any colour, sits on is taken: a band seen from below, its
+   shaded side, or half of it in front of a cushion of its colour. Two live filters
    of one colour on one spot: the one whose last position was farther
    from it is lost, unless their bands touch (one blob over twice a
    marker's T-pose area), when each takes its own side of the blob
@@ -94,6 +99,9 @@ HINT_SPREAD = 12.0
 HINT_SEARCH = 30
 #: A live estimate on no blob of its colour for this many frames in a row is lost.
 OFF_BLOB_FRAMES = 3
+#: A lost filter with no blob of recovery's colours near its last position takes a blob of the
+#: refining colours there that shows this fraction of its marker's T-pose area.
+SHADED_SHOWN = 0.25
 #: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
 RECOVER_DISTANCE = 40.0
 
@@ -486,6 +494,22 @@ class Tracker:
                 return centres[i], float(reach[i])
         return None
 
+    def _shaded_blob(self, img: Image, k: int, roi: tuple[int, int, int, int]) -> tuple[FloatArray, float] | None:
+        """The unclaimed blob nearest filter ``k``'s last position by the refining colours (a band's
+        shaded side, too dark for recovery's), if it shows :data:`SHADED_SHOWN` of the marker."""
+        cam = k // N_MARKERS
+        centres, areas, reach = self._refiners[cam].blobs(img, roi, int(self.marker_of[k]))
+        big = np.flatnonzero(areas >= SHADED_SHOWN * self._tpose_area[k])
+        sl = slice(cam * N_MARKERS, (cam + 1) * N_MARKERS)
+        others = self.points[sl][~self.lost[sl]]  # any colour: these hues are loose enough to take a glove's
+        for i in big[np.argsort(np.hypot(*(centres[big] - self.last[k]).T), kind="stable")]:
+            radius = float(np.sqrt(areas[i] / np.pi))
+            if np.any(np.hypot(*(others - centres[i]).T) < radius + OCCUPIED_MARGIN):
+                continue
+            if not self._claimed(k, centres[i], radius):
+                return centres[i], float(reach[i])
+        return None
+
     def _recover(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> npt.NDArray[np.intp]:
         """Re-detect and reseed the lost filters; return the updated good counts."""
         bank = self._require()
@@ -514,6 +538,8 @@ class Tracker:
             blob = None
             if np.all(np.isfinite(self.last[k])):
                 blob = self._free_blob(img, k, _box(self.last[k], NEAR_SEARCH), 1)
+                if blob is None:
+                    blob = self._shaded_blob(img, k, _box(self.last[k], NEAR_SEARCH))
             if blob is None and (self.frame + k) % WIDE_EVERY == 0:
                 blob = self._free_blob(img, k, None, WIDE_STEP)
             if blob is not None:

@@ -166,3 +166,16 @@ def test_two_touching_same_coloured_bands_are_split_between_their_markers(refine
     assert refiner.split(img, np.array([[np.nan, 0.0], [165.0, 119.0]]), INDEX["right_shoulder"]) is None
     with pytest.raises(ValueError, match="anchors"):
         refiner.split(img, np.zeros((3, 2)), INDEX["right_shoulder"])
+
+
+def test_blobs_in_a_region_keep_shaded_sides(refiner):
+    img = np.full((200, 240, 3), 70, np.uint8)
+    shaded_disc(img, (100.0, 100.0), 14, COLOURS["left_elbow"], dark=0.4)
+    img[20:22, 20:21] = COLOURS["left_elbow"][::-1]  # a speck: under MIN_AREA
+    cv2.circle(img, (200, 100), 10, COLOURS["left_elbow"][::-1], -1)  # outside the region
+    centres, areas, reach = refiner.blobs(img, (0, 0, 160, 200), INDEX["left_elbow"])
+    assert len(centres) == 1
+    np.testing.assert_allclose(centres[0], (100.0, 100.0), atol=0.5)
+    assert areas[0] == pytest.approx(np.pi * 14**2, rel=0.1)
+    assert reach[0] == pytest.approx(14.0, abs=1.0)
+    assert len(refiner.blobs(img, (300, 0, 400, 200), INDEX["left_elbow"])[0]) == 0  # off the image

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from armcap.markers import MARKERS, REFERENCE_COLOURS, parse_colour
+from armcap.detect import find_blobs
 from armcap.tracker import Tracker, TrackingError
 
 COLOURS = {name: parse_colour(REFERENCE_COLOURS[name]) for name in MARKERS}
@@ -410,3 +411,26 @@ def test_a_filter_that_hints_keep_on_a_wrong_spot_finds_its_own_disc() -> None:
         on = not state.lost[:, 5].any() and errors(state.points, i)[:, 5].max() < 3.0
         back = i if on and back is None else (back if on else None)
     assert back is not None and back <= 12, back
+
+
+def test_a_band_that_comes_back_shaded_is_reacquired() -> None:
+    """Back at 0.7 of its colour's brightness (its shaded side): too dark for recovery's colours."""
+    scene = Scene(4)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=4)
+    tracker.start(scene.frame(0))
+    band = 1  # right_elbow
+    shaded = tuple(int(0.7 * c) for c in COLOURS[MARKERS[band]][::-1])
+    for i in range(60):
+        imgs = scene.frame(i, (band,) if i >= 40 else ())
+        if i >= 45:
+            for cam, img in enumerate(imgs):
+                disc(img, truth(i, cam)[band], RADII[band], shaded)
+        if i == 45:  # recovery's own colours see nothing of it (only its twin, far off)
+            centres = find_blobs(imgs[0], tracker.models[0], band, threshold=tracker.recover_distance)[0]
+            assert np.all(np.hypot(*(centres - truth(i, 0)[band]).T) > 60)
+        state = tracker.update(imgs)
+        if 40 <= i < 45:
+            assert np.all(state.lost[:, band]), i
+        elif i >= 47:  # within two frames of coming back
+            assert not state.lost[:, band].any(), i
+            assert np.all(errors(state.points, i)[:, band] < 3.0), (i, errors(state.points, i)[:, band])
