@@ -108,9 +108,16 @@ class BlobRefiner:
         #: Per marker, the HSV boxes (lower, upper) whose union is its blob's colours:
         #: two boxes where the hue range wraps round 0/180.
         self.ranges: list[list[tuple[np.ndarray, np.ndarray]]] = []
+        hued = ref[:, 1] >= MIN_REFERENCE_SATURATION
         for h0, s0, v0 in ref[:, :3]:
             lo_s, lo_v = np.ceil(MIN_SATURATION * s0), np.ceil(MIN_VALUE * v0)
-            lo_h, hi_h = int(np.ceil(h0 - HUE_TOLERANCE)), int(np.floor(h0 + HUE_TOLERANCE))
+            # Up to HUE_TOLERANCE either side, but no nearer another colour's hue than its own
+            # (a red glove is 15 units from a pink band): each hue goes to the nearer colour.
+            gaps = (ref[hued, 0] - h0 + HUE_PERIOD / 2) % HUE_PERIOD - HUE_PERIOD / 2  # signed, round the circle
+            above = gaps[gaps > 0].min(initial=np.inf) / 2
+            below = gaps[gaps < 0].max(initial=-np.inf) / 2
+            lo_h = int(np.ceil(h0 + max(-HUE_TOLERANCE, below)))
+            hi_h = int(np.floor(h0 + min(HUE_TOLERANCE, above)))
             spans = [(max(lo_h, 0), min(hi_h, int(HUE_PERIOD) - 1))]
             if lo_h < 0:
                 spans.append((lo_h + int(HUE_PERIOD), int(HUE_PERIOD) - 1))

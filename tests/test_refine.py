@@ -179,3 +179,19 @@ def test_blobs_in_a_region_keep_shaded_sides(refiner):
     assert areas[0] == pytest.approx(np.pi * 14**2, rel=0.1)
     assert reach[0] == pytest.approx(14.0, abs=1.0)
     assert len(refiner.blobs(img, (300, 0, 400, 200), INDEX["left_elbow"])[0]) == 0  # off the image
+
+
+def test_a_hue_nearer_another_colour_is_not_the_markers(refiner):
+    """Pink (H 164) and the red glove (H 179) lie 15 apart: a hue of 173 is the glove's."""
+    img = np.full((120, 160, 3), 70, np.uint8)
+    pink = INDEX["right_shoulder"]
+    s, v = refiner.ranges[pink][0][0][1] + 60, 220
+    glove = cv2.cvtColor(np.uint8([[[173, s, v]]]), cv2.COLOR_HSV2BGR)[0, 0]
+    band = cv2.cvtColor(np.uint8([[[168, s, v]]]), cv2.COLOR_HSV2BGR)[0, 0]
+    cv2.circle(img, (60, 60), 12, tuple(int(c) for c in band), -1)
+    cv2.circle(img, (84, 60), 14, tuple(int(c) for c in glove), -1)  # touching the band
+    out, area = refiner.refine(img, np.array([[62.0, 58.0]]), [pink])
+    np.testing.assert_allclose(out[0], (60.5, 60.5), atol=0.5)  # the band alone, not band and glove
+    assert area[0] == pytest.approx(np.pi * 12**2, rel=0.1)
+    out, _ = refiner.refine(img, np.array([[86.0, 60.0]]), [INDEX["right_hand"]])
+    np.testing.assert_allclose(out[0], (84.5, 60.5), atol=0.5)
