@@ -93,6 +93,17 @@ def blob_centre(xs: npt.ArrayLike, ys: npt.ArrayLike, limit: float = np.inf) -> 
     return np.array([cx, cy])
 
 
+def _boxes(lo_h: int, hi_h: int, lo_s: float, lo_v: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """HSV boxes (lower, upper) for hues ``lo_h..hi_h`` round the circle (two where it wraps)."""
+    period = int(HUE_PERIOD)
+    spans = [(max(lo_h, 0), min(hi_h, period - 1))]
+    if lo_h < 0:
+        spans.append((lo_h + period, period - 1))
+    if hi_h >= period:
+        spans.append((0, hi_h - period))
+    return [(np.array([a, lo_s, lo_v], np.float64), np.array([b, 255, 255], np.float64)) for a, b in spans if a <= b]
+
+
 class BlobRefiner:
     """Moves estimates to the centre of their marker's blob.
 
@@ -108,31 +119,34 @@ class BlobRefiner:
         #: Per marker, the HSV boxes (lower, upper) whose union is its blob's colours:
         #: two boxes where the hue range wraps round 0/180.
         self.ranges: list[list[tuple[np.ndarray, np.ndarray]]] = []
-        hued = ref[:, 1] >= MIN_REFERENCE_SATURATION
-        for h0, s0, v0 in ref[:, :3]:
-            lo_s, lo_v = np.ceil(MIN_SATURATION * s0), np.ceil(MIN_VALUE * v0)
-            # Up to HUE_TOLERANCE either side, but no nearer another colour's hue than its own
-            # (a red glove is 15 units from a pink band): each hue goes to the nearer colour.
+        #: Per marker, the boxes taken out of them: a hue nearer another marker colour's, with
+        #: that colour's saturation and value (a red glove is 15 units from a pink band; a pink
+        #: band's edge blended with skin is as near in hue, but paler than the glove).
+        self.exclusions: list[list[tuple[np.ndarray, np.ndarray]]] = []
+        lows = np.ceil(np.stack([MIN_SATURATION * ref[:, 1], MIN_VALUE * ref[:, 2]], axis=1))
+        hued = np.flatnonzero(ref[:, 1] >= MIN_REFERENCE_SATURATION)
+        for m, h0 in enumerate(ref[:, 0]):
+            self.ranges.append(_boxes(int(np.ceil(h0 - HUE_TOLERANCE)), int(np.floor(h0 + HUE_TOLERANCE)), *lows[m]))
             gaps = (ref[hued, 0] - h0 + HUE_PERIOD / 2) % HUE_PERIOD - HUE_PERIOD / 2  # signed, round the circle
-            above = gaps[gaps > 0].min(initial=np.inf) / 2
-            below = gaps[gaps < 0].max(initial=-np.inf) / 2
-            lo_h = int(np.ceil(h0 + max(-HUE_TOLERANCE, below)))
-            hi_h = int(np.floor(h0 + min(HUE_TOLERANCE, above)))
-            spans = [(max(lo_h, 0), min(hi_h, int(HUE_PERIOD) - 1))]
-            if lo_h < 0:
-                spans.append((lo_h + int(HUE_PERIOD), int(HUE_PERIOD) - 1))
-            if hi_h >= HUE_PERIOD:
-                spans.append((0, hi_h - int(HUE_PERIOD)))
-            self.ranges.append([(np.array([a, lo_s, lo_v], np.float64), np.array([b, 255, 255], np.float64))
-                                for a, b in spans])
+            out = []
+            for j, gap in zip(hued, gaps):
+                if gap > 0 and gap < 2 * HUE_TOLERANCE:
+                    out += _boxes(int(np.floor(h0 + gap / 2)) + 1, int(np.floor(h0 + HUE_TOLERANCE)), *lows[j])
+                elif gap < 0 and gap > -2 * HUE_TOLERANCE:
+                    out += _boxes(int(np.ceil(h0 - HUE_TOLERANCE)), int(np.ceil(h0 + gap / 2)) - 1, *lows[j])
+            self.exclusions.append([box for i, box in enumerate(out)  # a colour two markers wear: once
+                                    if not any(np.array_equal(box, other) for other in out[:i])])
         self.usable = ref[:, 1] >= MIN_REFERENCE_SATURATION
         self.core_saturation = CORE_SATURATION * ref[:, 1]
 
     def _mask(self, hsv: Image, marker: int) -> Image:
-        """(h, w) uint8, 255 where an HSV image's pixel has ``marker``'s colour (:attr:`ranges`)."""
+        """(h, w) uint8, 255 where an HSV image's pixel has ``marker``'s colour (:attr:`ranges`,
+        less :attr:`exclusions`)."""
         mask = np.zeros(hsv.shape[:2], np.uint8)
         for lo, hi in self.ranges[marker]:
             mask |= cv2.inRange(hsv, lo, hi)
+        for lo, hi in self.exclusions[marker]:
+            mask &= ~cv2.inRange(hsv, lo, hi)
         return mask
 
     def refine(self, image: Image, centres: npt.ArrayLike, markers: npt.ArrayLike,

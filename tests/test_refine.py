@@ -182,7 +182,7 @@ def test_blobs_in_a_region_keep_shaded_sides(refiner):
 
 
 def test_a_hue_nearer_another_colour_is_not_the_markers(refiner):
-    """Pink (H 164) and the red glove (H 179) lie 15 apart: a hue of 173 is the glove's."""
+    """Pink (H 164) and the red glove (H 179) lie 15 apart: a hue of 173 is the glove's if it is as saturated."""
     img = np.full((120, 160, 3), 70, np.uint8)
     pink = INDEX["right_shoulder"]
     s, v = refiner.ranges[pink][0][0][1] + 60, 220
@@ -195,3 +195,10 @@ def test_a_hue_nearer_another_colour_is_not_the_markers(refiner):
     assert area[0] == pytest.approx(np.pi * 12**2, rel=0.1)
     out, _ = refiner.refine(img, np.array([[86.0, 60.0]]), [INDEX["right_hand"]])
     np.testing.assert_allclose(out[0], (84.5, 60.5), atol=0.5)
+    # As near the glove in hue but paler than the glove can be (a band's edge blended with skin): pink.
+    pale = cv2.cvtColor(np.uint8([[[173, refiner.ranges[INDEX["right_hand"]][0][0][1] - 10, v]]]), cv2.COLOR_HSV2BGR)
+    img[:] = 70
+    cv2.circle(img, (60, 60), 12, tuple(int(c) for c in pale[0, 0]), -1)
+    out, area = refiner.refine(img, np.array([[62.0, 58.0]]), [pink])
+    np.testing.assert_allclose(out[0], (60.5, 60.5), atol=0.5)
+    assert area[0] > 0
