@@ -114,26 +114,38 @@ def test_hidden_marker_is_lost_then_reacquired() -> None:
             assert np.all(state.confidence[:, hidden] > 0.3)
 
 
-def test_a_band_that_comes_back_end_on_is_reacquired_on_its_ring() -> None:
-    """A forearm pointing at the camera shows its band as a ring round the dark sleeve."""
-    scene = Scene(3)
-    tracker = Tracker(COLOURS, n_cameras=2, seed=3)
+def band_comes_back(seed: int, draw, check=None) -> None:
+    """Hide the right elbow band at frame 40 and draw it back from 45 with ``draw(img, centre)``:
+    lost in between, and found within 3 px two frames after it is back. ``check(tracker, imgs)``
+    sees frame 45's images before they are tracked."""
+    scene = Scene(seed)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=seed)
     tracker.start(scene.frame(0))
     band = 1  # right_elbow
-    bgr = COLOURS[MARKERS[band]][::-1]
     for i in range(60):
         imgs = scene.frame(i, (band,) if i >= 40 else ())
-        if i >= 45:  # back, end-on: a ring 14 px out, 9 px in, the sleeve inside
+        if i >= 45:
             for cam, img in enumerate(imgs):
-                centre = truth(i, cam)[band]
-                disc(img, centre, 14, bgr)
-                disc(img, centre, 9, (40, 40, 40))
+                draw(img, truth(i, cam)[band])
+        if i == 45 and check is not None:
+            check(tracker, imgs)
         state = tracker.update(imgs)
         if 40 <= i < 45:
             assert np.all(state.lost[:, band]), i
-        elif i >= 47:  # within two frames of coming back
+        elif i >= 47:
             assert not state.lost[:, band].any(), i
             assert np.all(errors(state.points, i)[:, band] < 3.0), (i, errors(state.points, i)[:, band])
+
+
+def test_a_band_that_comes_back_end_on_is_reacquired_on_its_ring() -> None:
+    """A forearm pointing at the camera shows its band as a ring round the dark sleeve."""
+    bgr = COLOURS[MARKERS[1]][::-1]
+
+    def ring(img: np.ndarray, centre: np.ndarray) -> None:  # 14 px out, 9 px in, the sleeve inside
+        disc(img, centre, 14, bgr)
+        disc(img, centre, 9, (40, 40, 40))
+
+    band_comes_back(3, ring)
 
 
 def test_shown_says_how_much_of_each_marker_its_blob_shows() -> None:
@@ -415,22 +427,10 @@ def test_a_filter_that_hints_keep_on_a_wrong_spot_finds_its_own_disc() -> None:
 
 def test_a_band_that_comes_back_shaded_is_reacquired() -> None:
     """Back at 0.7 of its colour's brightness (its shaded side): too dark for recovery's colours."""
-    scene = Scene(4)
-    tracker = Tracker(COLOURS, n_cameras=2, seed=4)
-    tracker.start(scene.frame(0))
-    band = 1  # right_elbow
-    shaded = tuple(int(0.7 * c) for c in COLOURS[MARKERS[band]][::-1])
-    for i in range(60):
-        imgs = scene.frame(i, (band,) if i >= 40 else ())
-        if i >= 45:
-            for cam, img in enumerate(imgs):
-                disc(img, truth(i, cam)[band], RADII[band], shaded)
-        if i == 45:  # recovery's own colours see nothing of it (only its twin, far off)
-            centres = find_blobs(imgs[0], tracker.models[0], band, threshold=tracker.recover_distance)[0]
-            assert np.all(np.hypot(*(centres - truth(i, 0)[band]).T) > 60)
-        state = tracker.update(imgs)
-        if 40 <= i < 45:
-            assert np.all(state.lost[:, band]), i
-        elif i >= 47:  # within two frames of coming back
-            assert not state.lost[:, band].any(), i
-            assert np.all(errors(state.points, i)[:, band] < 3.0), (i, errors(state.points, i)[:, band])
+    shaded = tuple(int(0.7 * c) for c in COLOURS[MARKERS[1]][::-1])
+
+    def unseen_by_recovery(tracker: Tracker, imgs: list[np.ndarray]) -> None:  # only its twin, far off
+        centres = find_blobs(imgs[0], tracker.models[0], 1, threshold=tracker.recover_distance)[0]
+        assert np.all(np.hypot(*(centres - truth(45, 0)[1]).T) > 60)
+
+    band_comes_back(4, lambda img, centre: disc(img, centre, RADII[1], shaded), unseen_by_recovery)
