@@ -10,6 +10,11 @@ this frame's light) is background, and is greyed out before tracking. A
 marker passing in front of the clutter changes those pixels, so it is
 still seen there; the clutter itself never is.
 
+A changed light can give something else a marker's colour (a purple book
+under a dim, cold light reads as pink as a band): when a camera's light has
+moved far enough, its T-pose image in the new light is scanned again
+(:meth:`StaticClutter.relight`).
+
 Only the clutter's bounding boxes are touched, so a room without clutter
 costs nothing.
 """
@@ -34,6 +39,10 @@ DISTANCE = 60.0
 GROW = 4
 #: Clutter blobs smaller than this (pixels) are noise.
 MIN_AREA = 12
+#: A camera's room is scanned again once its light has moved this much (any channel's gain) ...
+RESCAN_GAIN = 0.1
+#: ... at every this many pixels (a quarter of the cost; the masks are grown by GROW anyway).
+RESCAN_STEP = 2
 #: What clutter pixels are replaced with: a grey no marker matches.
 GREY = (128, 128, 128)
 GREY_PIXEL = np.array(GREY, np.uint8)
@@ -54,33 +63,72 @@ class StaticClutter:
     """
 
     def __init__(self, model: ColourModel, images: Sequence[Image], found: npt.ArrayLike) -> None:
-        markers = np.asarray(found, dtype=np.float64)
-        self.boxes: list[list[tuple[int, int, int, int]]] = []
-        self._masks: list[list[npt.NDArray[np.uint8]]] = []  # 255 on the clutter
+        self._tpose = [np.asarray(img).copy() for img in images]
+        self._spots = np.asarray(found, dtype=np.float64)
+        self._found_at = [self._coloured(model, img) for img in self._tpose]  # in the T-pose light
+        self._scanned_at = np.ones((len(self._tpose), 3))  # the gain each camera was last scanned at
         self._buffers: dict[int, Image] = {}
-        self._reference: list[list[Image]] = []
+        self.boxes: list[list[tuple[int, int, int, int]]] = [[] for _ in self._tpose]
+        self._masks: list[list[npt.NDArray[np.uint8]]] = [[] for _ in self._tpose]  # 255 on the clutter
+        self._reference: list[list[Image]] = [[] for _ in self._tpose]
+        for c in range(len(self._tpose)):
+            self._find(c, self._found_at[c])
+
+    def relight(self, models: Sequence[ColourModel], gains: FloatArray) -> None:
+        """Look again under each camera's new light: what the T-pose room looks like in it.
+
+        A thing of no marker's colour in the T-pose light may take one in
+        another (a purple book under a dim, cold light reads as pink as a
+        band). A camera whose gain has moved over :data:`RESCAN_GAIN` since
+        its last look has its T-pose image times the gain scanned with its lit
+        colour model (every :data:`RESCAN_STEP`-th pixel); what is found joins
+        what the T-pose light found.
+
+        Args:
+            models: each camera's lit colour model.
+            gains : (c, 3) float, each camera's light against the T-pose.
+        """
+        for c, (model, img) in enumerate(zip(models, self._tpose)):
+            g = np.asarray(gains[c], dtype=np.float64)
+            if np.abs(g - self._scanned_at[c]).max() <= RESCAN_GAIN:
+                continue
+            self._scanned_at[c] = g
+            lit = self._coloured(model, cv2.multiply(img, tuple(g) + (0.0,)), RESCAN_STEP)
+            # Only what fills a 5 x 5 square: a dim light draws the colours together, and a
+            # noisy room's specks pass (under gains of 0.55-0.65, 8% of a noisy grey's pixels).
+            lit = cv2.morphologyEx(lit, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
+            self._find(c, self._found_at[c] | lit)
+
+    @staticmethod
+    def _coloured(model: ColourModel, image: Image, step: int = 1) -> npt.NDArray[np.uint8]:
+        """(h, w) uint8, 255 where ``image`` has any marker's colour (:data:`DISTANCE`), judged
+        at every ``step``-th pixel (each standing for its ``step`` x ``step`` square)."""
+        h, w = image.shape[:2]
+        sub = image[::step, ::step]
+        coloured = np.zeros(sub.shape[:2], np.uint8)
+        for g in np.unique(model.group):
+            coloured |= model.mask(sub, int(np.flatnonzero(model.group == g)[0]), DISTANCE).astype(np.uint8) * 255
+        return np.repeat(np.repeat(coloured, step, axis=0), step, axis=1)[:h, :w]
+
+    def _find(self, camera: int, coloured: npt.NDArray[np.uint8]) -> None:
+        """Camera ``camera``'s clutter: the marker-coloured blobs of its T-pose image but the markers'."""
+        img, spots = self._tpose[camera], self._spots[camera]
         kernel = np.ones((2 * GROW + 1, 2 * GROW + 1), np.uint8)
-        for img, spots in zip(images, markers):
-            coloured = np.zeros(img.shape[:2], np.uint8)
-            for g in np.unique(model.group):
-                coloured |= model.mask(img, int(np.flatnonzero(model.group == g)[0]), DISTANCE)
-            n, labels, stats, _ = cv2.connectedComponentsWithStats(coloured, connectivity=8)
-            own = {int(labels[int(y), int(x)]) for x, y in spots[np.isfinite(spots).all(axis=1)]
-                   if 0 <= int(y) < img.shape[0] and 0 <= int(x) < img.shape[1]}
-            boxes, masks, refs = [], [], []
-            for label in range(1, n):
-                if label in own or stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
-                    continue
-                x, y, w, h = stats[label, :4]
-                x0, y0 = max(0, x - GROW), max(0, y - GROW)
-                x1, y1 = min(img.shape[1], x + w + GROW), min(img.shape[0], y + h + GROW)
-                blob = cv2.dilate((labels[y0:y1, x0:x1] == label).astype(np.uint8), kernel) * np.uint8(255)
-                boxes.append((x0, y0, x1, y1))
-                masks.append(blob)
-                refs.append(img[y0:y1, x0:x1].copy())
-            self.boxes.append(boxes)
-            self._masks.append(masks)
-            self._reference.append(refs)
+        n, labels, stats, _ = cv2.connectedComponentsWithStats(coloured, connectivity=8)
+        own = {int(labels[int(y), int(x)]) for x, y in spots[np.isfinite(spots).all(axis=1)]
+               if 0 <= int(y) < img.shape[0] and 0 <= int(x) < img.shape[1]}
+        boxes, masks, refs = [], [], []
+        for label in range(1, n):
+            if label in own or stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
+                continue
+            x, y, w, h = stats[label, :4]
+            x0, y0 = max(0, x - GROW), max(0, y - GROW)
+            x1, y1 = min(img.shape[1], x + w + GROW), min(img.shape[0], y + h + GROW)
+            blob = cv2.dilate((labels[y0:y1, x0:x1] == label).astype(np.uint8), kernel) * np.uint8(255)
+            boxes.append((x0, y0, x1, y1))
+            masks.append(blob)
+            refs.append(img[y0:y1, x0:x1].copy())
+        self.boxes[camera], self._masks[camera], self._reference[camera] = boxes, masks, refs
 
     def remove(self, images: Sequence[Image], gains: FloatArray | None = None) -> list[Image]:
         """Grey out the clutter that still looks as it did in the T-pose.

@@ -211,6 +211,7 @@ class Tracker:
         self._tpose_area: FloatArray = np.full(k, np.nan)
         self.follow_light = bool(follow_light)
         self.light: LightingGain | None = None
+        self.clutter: StaticClutter | None = None
         self._light_models(np.ones((self.n_cameras, 3)))
         self.frame = 0
         self.lost_for = np.zeros(k, np.intp)  # frames each filter has been lost
@@ -270,6 +271,8 @@ class Tracker:
         self._distance = SlotDistance([self.models[k // N_MARKERS] for k in self._all],
                                       self.marker_of, self.n_particles)  # eq. 2, hot path
         self._refiners = [BlobRefiner(m) for m in self.models]
+        if self.clutter is not None:
+            self.clutter.relight(self.models, gains)  # what the still room shows in this light
 
     def _follow_light(self, imgs: list[Image]) -> None:
         """Re-light the colour models where a camera's exposure or white balance drifted."""

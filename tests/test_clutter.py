@@ -85,3 +85,30 @@ def test_the_left_elbow_is_not_captured_by_a_cushion_below_it() -> None:
     blind.start(_tpose_scene(0))
     blind.clutter.boxes = [[], []]
     assert _elbow_error(blind, 90) > 15.0
+
+
+def test_a_thing_that_a_new_light_makes_marker_coloured_is_found_then() -> None:
+    """Violet (pink's hue turned by -36): 70 from pink in the T-pose light, 54 under a dim, cold one."""
+    violet = (230, 120, 149)  # BGR
+    gain = np.array([0.55, 0.6, 0.65])
+
+    def with_book(img: np.ndarray) -> np.ndarray:
+        cv2.rectangle(img, (440, 320), (500, 380), violet, -1)
+        return img
+
+    scene = Scene()
+    model = ColourModel(COLOURS)
+    clutter = StaticClutter(model, [with_book(img) for img in scene.frame(0)], np.stack([truth(0, 0), truth(0, 1)]))
+    assert [len(b) for b in clutter.boxes] == [0, 0]
+    clutter.relight([model.lit(g) for g in (gain * 0.96 + 0.04, gain * 0.96 + 0.04)], np.ones((2, 3)) * 0.97)
+    assert [len(b) for b in clutter.boxes] == [0, 0]  # hardly moved: not looked at again
+    gains = np.stack([gain, gain])
+    clutter.relight([model.lit(g) for g in gains], gains)
+    assert [len(b) for b in clutter.boxes] == [1, 1]
+    x0, y0, x1, y1 = clutter.boxes[0][0]
+    assert x0 <= 440 and y0 <= 320 and x1 >= 501 and y1 >= 381
+    dim = [cv2.multiply(with_book(img), tuple(gain) + (0.0,)) for img in scene.frame(0)]
+    clean = clutter.remove(dim, gains)
+    assert tuple(clean[0][350, 470]) == GREY
+    x, y = truth(0, 0)[LE].astype(int)
+    np.testing.assert_array_equal(clean[0][y, x], dim[0][y, x])  # the markers untouched
