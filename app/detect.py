@@ -264,18 +264,45 @@ def find_blobs(
     """
     if step < 1:
         raise ValueError(f"step must be >= 1, got {step}")
-    h, w = image.shape[:2]
-    x0, y0, x1, y1 = (0, 0, w, h) if roi is None else roi
-    x0, x1 = max(0, int(x0)), min(w, int(x1))
-    y0, y1 = max(0, int(y0)), min(h, int(y1))
+    x0, y0, x1, y1 = clip_roi(roi, image.shape)
     if x1 <= x0 or y1 <= y0:
-        return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
-    sub = image[y0:y1:step, x0:x1:step]
-    mask = model.mask(sub, marker, threshold).astype(np.uint8)
+        return no_blobs()
+    mask = model.mask(image[y0:y1:step, x0:x1:step], marker, threshold).astype(np.uint8)
+    return mask_blobs(mask, (x0, y0), step, min_area)
+
+
+def clip_roi(roi: tuple[int, int, int, int] | None, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
+    """``(x0, y0, x1, y1)`` clipped to an image of ``shape`` (the whole image when None)."""
+    h, w = shape[:2]
+    x0, y0, x1, y1 = (0, 0, w, h) if roi is None else roi
+    return max(0, int(x0)), max(0, int(y0)), min(w, int(x1)), min(h, int(y1))
+
+
+def no_blobs() -> tuple[FloatArray, FloatArray, FloatArray]:
+    """What :func:`mask_blobs` returns for a mask with no blob."""
+    return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
+
+
+def mask_blobs(mask: npt.NDArray[np.uint8], origin: tuple[int, int] = (0, 0), step: int = 1,
+               min_area: float = MIN_AREA) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The blobs of a colour mask, as :func:`find_blobs` returns them.
+
+    Args:
+        mask : (h, w) uint8, nonzero on the colour; sample (0, 0) is image
+            pixel ``origin``, and samples are ``step`` pixels apart.
+        origin: ``(x, y)`` of the mask's first sample in the image.
+        step: the sampling step, px.
+        min_area: smallest blob, in full-resolution pixels.
+
+    Returns:
+        centres : ``(k, 2) float`` centroids; areas : ``(k,) float`` px;
+        reach : ``(k,) float`` half the longer side of each blob's bounding
+        box, px; largest first.
+    """
     _, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
     areas = stats[1:, cv2.CC_STAT_AREA].astype(float) * step * step
     keep = areas >= min_area
-    centres = cents[1:][keep] * step + np.array([x0 + 0.5, y0 + 0.5])
+    centres = cents[1:][keep] * step + np.array([origin[0] + 0.5, origin[1] + 0.5])
     areas = areas[keep]
     reach = 0.5 * step * stats[1:, [cv2.CC_STAT_WIDTH, cv2.CC_STAT_HEIGHT]][keep].max(axis=1).astype(float)
     order = np.argsort(-areas, kind="stable")

@@ -47,6 +47,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .colour import HUE_PERIOD, ColourModel
+from .detect import clip_roi, mask_blobs, no_blobs
 from .types import FloatArray, Image, check_shape
 
 #: Half-size of the window round an estimate, px (a close glove is about 50 px across).
@@ -124,7 +125,8 @@ class BlobRefiner:
         #: band's edge blended with skin is as near in hue, but paler than the glove).
         self.exclusions: list[list[tuple[np.ndarray, np.ndarray]]] = []
         lows = np.ceil(np.stack([MIN_SATURATION * ref[:, 1], MIN_VALUE * ref[:, 2]], axis=1))
-        hued = np.flatnonzero(ref[:, 1] >= MIN_REFERENCE_SATURATION)
+        colours = np.unique(model.group, return_index=True)[1]  # one marker of each colour
+        hued = colours[ref[colours, 1] >= MIN_REFERENCE_SATURATION]
         for m, h0 in enumerate(ref[:, 0]):
             self.ranges.append(_boxes(int(np.ceil(h0 - HUE_TOLERANCE)), int(np.floor(h0 + HUE_TOLERANCE)), *lows[m]))
             gaps = (ref[hued, 0] - h0 + HUE_PERIOD / 2) % HUE_PERIOD - HUE_PERIOD / 2  # signed, round the circle
@@ -134,8 +136,7 @@ class BlobRefiner:
                     out += _boxes(int(np.floor(h0 + gap / 2)) + 1, int(np.floor(h0 + HUE_TOLERANCE)), *lows[j])
                 elif gap < 0 and gap > -2 * HUE_TOLERANCE:
                     out += _boxes(int(np.ceil(h0 - HUE_TOLERANCE)), int(np.ceil(h0 + gap / 2)) - 1, *lows[j])
-            self.exclusions.append([box for i, box in enumerate(out)  # a colour two markers wear: once
-                                    if not any(np.array_equal(box, other) for other in out[:i])])
+            self.exclusions.append(out)
         self.usable = ref[:, 1] >= MIN_REFERENCE_SATURATION
         self.core_saturation = CORE_SATURATION * ref[:, 1]
 
@@ -254,20 +255,14 @@ class BlobRefiner:
             marker: the marker.
 
         Returns:
-            centres : (k, 2) float; areas : (k,) float px; reach : (k,) float,
-            half the longer side of each blob's bounding box, px; blobs of
-            :data:`MIN_AREA` pixels or more (none for an unusable colour).
+            as :func:`armcap.detect.mask_blobs`: the blobs of :data:`MIN_AREA`
+            pixels or more, largest first (none for an unusable colour).
         """
-        h, w = image.shape[:2]
-        x0, y0 = max(0, int(roi[0])), max(0, int(roi[1]))
-        x1, y1 = min(w, int(roi[2])), min(h, int(roi[3]))
+        x0, y0, x1, y1 = clip_roi(roi, image.shape)
         if not self.usable[marker] or x1 <= x0 or y1 <= y0:
-            return np.zeros((0, 2)), np.zeros(0), np.zeros(0)
-        mask = self._mask(cv2.cvtColor(image[y0:y1, x0:x1], cv2.COLOR_BGR2HSV), marker)
-        _, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        keep = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
-        reach = 0.5 * np.maximum(stats[keep, cv2.CC_STAT_WIDTH], stats[keep, cv2.CC_STAT_HEIGHT]).astype(float)
-        return cents[keep] + (x0 + 0.5, y0 + 0.5), stats[keep, cv2.CC_STAT_AREA].astype(float), reach
+            return no_blobs()
+        return mask_blobs(self._mask(cv2.cvtColor(image[y0:y1, x0:x1], cv2.COLOR_BGR2HSV), marker), (x0, y0),
+                          min_area=MIN_AREA)
 
     def split(self, image: Image, anchors: npt.ArrayLike, marker: int) -> tuple[FloatArray, FloatArray] | None:
         """The two sides of one blob that two same-coloured markers share.

@@ -487,29 +487,31 @@ class Tracker:
         """The best unclaimed blob of filter ``k``'s colour: nearest to ``near`` (default its
         last position), else largest; its centre and reach (:func:`find_blobs`)."""
         centres, areas, reach = self._blobs(k // N_MARKERS, img, int(self.marker_of[k]), roi, step)
+        return self._unclaimed(k, centres, areas, reach, self.last[k] if near is None else near)
+
+    def _shaded_blob(self, img: Image, k: int, roi: tuple[int, int, int, int]) -> tuple[FloatArray, float] | None:
+        """The unclaimed blob nearest filter ``k``'s last position by the refining colours (a band's
+        shaded side, too dark for recovery's), if it shows :data:`SHADED_SHOWN` of the marker and
+        no live filter of any colour sits on it (these hues are loose enough to take a glove's)."""
+        cam = k // N_MARKERS
+        centres, areas, reach = self._refiners[cam].blobs(img, roi, int(self.marker_of[k]))
+        sl = slice(cam * N_MARKERS, (cam + 1) * N_MARKERS)
+        others = self.points[sl][~self.lost[sl]]
+        gaps = np.hypot(*(centres[:, None, :] - others[None]).transpose(2, 0, 1))  # (blobs, others)
+        free = ~np.any(gaps < np.sqrt(areas / np.pi)[:, None] + OCCUPIED_MARGIN, axis=1)
+        keep = free & (areas >= SHADED_SHOWN * self._tpose_area[k])
+        return self._unclaimed(k, centres[keep], areas[keep], reach[keep], self.last[k])
+
+    def _unclaimed(self, k: int, centres: FloatArray, areas: FloatArray, reach: FloatArray,
+                   near: FloatArray) -> tuple[FloatArray, float] | None:
+        """Of blobs (largest first), the nearest to ``near`` (the largest where it is unknown) that
+        is not another filter's (:meth:`_claimed`): its centre and reach."""
         radii = np.sqrt(areas / np.pi)
         order = np.arange(len(areas))
-        near = self.last[k] if near is None else near
         if np.all(np.isfinite(near)):
             order = np.argsort(np.hypot(*(centres - near).T), kind="stable")
         for i in order:
             if not self._claimed(k, centres[i], radii[i]):
-                return centres[i], float(reach[i])
-        return None
-
-    def _shaded_blob(self, img: Image, k: int, roi: tuple[int, int, int, int]) -> tuple[FloatArray, float] | None:
-        """The unclaimed blob nearest filter ``k``'s last position by the refining colours (a band's
-        shaded side, too dark for recovery's), if it shows :data:`SHADED_SHOWN` of the marker."""
-        cam = k // N_MARKERS
-        centres, areas, reach = self._refiners[cam].blobs(img, roi, int(self.marker_of[k]))
-        big = np.flatnonzero(areas >= SHADED_SHOWN * self._tpose_area[k])
-        sl = slice(cam * N_MARKERS, (cam + 1) * N_MARKERS)
-        others = self.points[sl][~self.lost[sl]]  # any colour: these hues are loose enough to take a glove's
-        for i in big[np.argsort(np.hypot(*(centres[big] - self.last[k]).T), kind="stable")]:
-            radius = float(np.sqrt(areas[i] / np.pi))
-            if np.any(np.hypot(*(others - centres[i]).T) < radius + OCCUPIED_MARGIN):
-                continue
-            if not self._claimed(k, centres[i], radius):
                 return centres[i], float(reach[i])
         return None
 
