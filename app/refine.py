@@ -34,7 +34,7 @@ under each estimate is flood-filled from it, and its circle is taken round
 the ends of its rows (the corners of its convex hull are among them), which
 gives the circle round all its pixels. Against labelling all windows at once
 and circling every pixel, a call on the `slow` scenario went from 0.71 to
-0.44 ms.
+0.44 ms (timed ad hoc over 400 calls captured from `armcap process`).
 
 Two same-coloured bands that touch in the image make one blob, whose
 centre is neither's: :meth:`BlobRefiner.split` gives each its own side.
