@@ -63,6 +63,8 @@ MIN_REFERENCE_SATURATION = 60.0
 #: The window is sampled every this many pixels (every pixel: a circle round a blob follows
 #: its edge, which coarser samples move by a sample at a time).
 STEP = 1
+#: Windows looked in at most for an estimate beside its blob, which runs out of the first.
+LOOKS = 3
 #: A blob of fewer samples than this leaves the estimate as it is.
 MIN_AREA = 4
 #: A blob's circle is taken round its pixels of at least this fraction of the marker's saturation
@@ -154,6 +156,11 @@ class BlobRefiner:
                radius: npt.ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
         """Refined centres of one camera's markers.
 
+        An estimate beside its blob (on none of its window's blobs), whose
+        blob runs out of the window, is looked at again in a window round the
+        blob's centre, up to :data:`LOOKS` windows in all: particles that
+        slid off a band see only a sliver of it.
+
         Args:
             image: the ``(h, w, 3) uint8`` BGR frame.
             centres : (k, 2) float, estimates (corner-origin pixels); nan rows are skipped.
@@ -175,11 +182,23 @@ class BlobRefiner:
         check_shape(markers, (len(centres),), "markers")
         limit = np.full(len(centres), np.inf) if radius is None else np.asarray(radius, dtype=np.float64)
         check_shape(limit, (len(centres),), "radius")
+        out, area, _, todo = self._look(image, centres, markers, limit)
+        for _ in range(LOOKS - 1):
+            if todo.size == 0:
+                break
+            out[todo], area[todo], cut, _ = self._look(image, out[todo], markers[todo], limit[todo])
+            todo = todo[cut]
+        return out, area
+
+    def _look(self, image: Image, centres: FloatArray, markers: npt.NDArray[np.intp],
+              limit: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+        """:meth:`refine` in one window each; also the rows whose blob runs out of its window,
+        and of those the ones whose estimate was beside the blob."""
         out = centres.copy()
         area = np.zeros(len(centres))
         todo = np.flatnonzero(np.isfinite(centres).all(axis=1) & self.usable[markers])
         if todo.size == 0:
-            return out, area
+            return out, area, todo, todo
         h, w = image.shape[:2]
         r, step = self.window, self.step
         full = 2 * r  # window side in image pixels, sampled every ``step``
@@ -189,7 +208,7 @@ class BlobRefiner:
         y0 = np.clip(np.floor(centres[todo, 1]).astype(int) - r, 0, max(h - full, 0))
         tiles = np.stack([image[y:y + full:step, x:x + full:step] for x, y in zip(x0, y0)])  # (t, s, s, 3)
         if tiles.shape[1:3] != (size, size):  # an image smaller than one window
-            return out, area
+            return out, area, todo[:0], todo[:0]
         hsv = cv2.cvtColor(tiles.reshape(-1, size, 3), cv2.COLOR_BGR2HSV).reshape(tiles.shape)
         m = markers[todo]
         # The tiles' masks stacked, each followed by an empty row, so one morphology pass
@@ -206,6 +225,7 @@ class BlobRefiner:
         # Each tile's blob: the one under the estimate (filled from it), else the nearest
         # sizeable one (by centroid) in its tile.
         own = np.zeros(masks.shape, bool)
+        beside = np.zeros(len(todo), bool)  # the estimate is on none of its tile's blobs
         for t, k in enumerate(todo):
             local = (centres[k] - (x0[t], y0[t]) - 0.5) / step  # estimate in tile pixels (centre origin)
             col, row = min(max(int(local[0]), 0), size - 1), min(max(int(local[1]), 0), size - 1)
@@ -220,6 +240,7 @@ class BlobRefiner:
                     continue
                 label = big[int(np.argmin(np.hypot(*(cents[big] - local).T)))]
                 pixels, blob = stats[label, cv2.CC_STAT_AREA], labels == label
+                beside[t] = True
             if pixels >= MIN_AREA:
                 own[t, :size] = blob
                 area[k] = pixels * step * step
@@ -244,7 +265,10 @@ class BlobRefiner:
                 centre = blob_centre(xs, ys, limit[k] / step)
             # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
             out[k] = centre * step + 0.5 + (x0[t], y0[t])
-        return out, area
+        # A blob that runs out of its window (where that is not the image's edge).
+        cut = (own[:, 0].any(axis=1) & (y0 > 0)) | (own[:, size - 1].any(axis=1) & (y0 + full < h))
+        cut |= (own[:, :size, 0].any(axis=1) & (x0 > 0)) | (own[:, :size, size - 1].any(axis=1) & (x0 + full < w))
+        return out, area, todo[cut], todo[cut & beside]
 
     def blobs(self, image: Image, roi: tuple[int, int, int, int], marker: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The blobs of a marker's colour in a region, by the refining colours (shading kept).

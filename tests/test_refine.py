@@ -6,6 +6,7 @@ import pytest
 
 from armcap.colour import ColourModel
 from armcap.markers import INDEX, REFERENCE_COLOURS, parse_colour
+from armcap import refine
 from armcap.refine import BlobRefiner, blob_centre
 
 COLOURS = {k: parse_colour(v) for k, v in REFERENCE_COLOURS.items()}
@@ -84,6 +85,22 @@ def test_a_blob_wider_than_its_marker_gives_its_centroid(refiner):
     assert free[0, 1] > 108.0 and np.abs(free[0] - wide[0]).max() > 2.0  # unlimited: the circle round both
     with pytest.raises(ValueError, match="radius"):
         refiner.refine(img, start, [INDEX["left_elbow"]], radius=[1.0, 2.0])
+
+
+def test_a_blob_beside_the_estimate_that_runs_out_of_its_window_is_looked_at_again(refiner, monkeypatch):
+    """A filter's particles have slid off their band: the window round them holds a sliver of it."""
+    img = np.full((200, 240, 3), 70, np.uint8)
+    rgb = COLOURS["left_elbow"]
+    cv2.rectangle(img, (80, 88), (119, 111), rgb[::-1], -1)  # a band centred on (100, 100)
+    beside = np.array([[147.0, 104.0]])  # its window (115-179) holds columns 115-119 of it
+    out, area = refiner.refine(img, beside, [INDEX["left_elbow"]])
+    np.testing.assert_allclose(out[0], (100.0, 100.0), atol=0.6)
+    assert area[0] == 40 * 24
+    on = np.array([[110.0, 100.0]])  # on the band: its window is not moved (the band fits it)
+    np.testing.assert_allclose(refiner.refine(img, on, [INDEX["left_elbow"]])[0], [[100.0, 100.0]], atol=0.6)
+    monkeypatch.setattr(refine, "LOOKS", 1)  # one window: the sliver's centre
+    once, cut = refiner.refine(img, beside, [INDEX["left_elbow"]])
+    assert 115.0 < once[0, 0] < 120.0 and cut[0] == 5 * 24
 
 
 def test_blob_centre():
