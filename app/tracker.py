@@ -32,6 +32,12 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    marker's T-pose area), when each takes its own side of the blob
    (:meth:`armcap.refine.BlobRefiner.split`).
 
+Each live estimate then moves to the centre of its blob (:mod:`armcap.refine`).
+A cloud whose estimate refines more than its marker's T-pose radius away
+has slid off its band (onto a wall that eq. 2 finds nearly the band's
+colour in a changed light, which the refining hues do not): its particles
+are moved over the blob, at rest.
+
 Marker-coloured things in the room (found in the T-pose frames) are greyed
 out of each frame where they still look as they did (:mod:`armcap.clutter`).
 
@@ -435,6 +441,14 @@ class Tracker:
                 else:  # one blob, too small for both: it is one marker's
                     k = self._newcomer(ka, kb, good)
                     self.lost[k], self.points[k] = True, np.nan
+        # A cloud that has slid off the blob its estimate refines onto (a band's colour grown
+        # faint in a changed light, or half hidden) goes on to the nearest pixels of a like
+        # colour: it is brought back over the blob.
+        with np.errstate(invalid="ignore"):
+            off = ~self.lost & (area > 0) & (np.hypot(*(self.points - before).T) > np.sqrt(self._tpose_area / np.pi))
+        if off.any():
+            bank.state[off, :, :2] += (self.points[off] - before[off]).astype(np.float32)[:, None, :]
+            bank.state[off, :, 2:] = 0.0  # and what carried it off
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""

@@ -425,6 +425,28 @@ def test_a_filter_that_hints_keep_on_a_wrong_spot_finds_its_own_disc() -> None:
     assert back is not None and back <= 12, back
 
 
+def test_a_cloud_that_slid_off_its_band_is_brought_back_at_rest() -> None:
+    """A filter's particles sit on a purple patch beside its pink band, moving away: eq. 2 takes
+    the patch (distance 32), the refining hues do not, so the estimate refines onto the band, and
+    the particles go back over it, their velocity gone."""
+    scene = Scene(12)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=12, pos_noise=2.0, vel_noise=0.5)
+    tracker.start(scene.frame(0))
+    k = MARKERS.index("left_elbow")
+    band = truth(0, 0)[k]
+    frames = scene.frame(0)
+    spot = band + (26.0, 0.0)
+    x, y = int(spot[0]), int(spot[1])
+    cv2.rectangle(frames[0], (x - 8, y - 20), (x + 40, y + 20), hue_turned("left_elbow", -16), -1)
+    tracker.reseed(0, k, spot, spread=4.0)
+    tracker.bank.state[k, :, 2] = 3.0  # and moving off
+    state = tracker.update(frames)
+    assert not state.lost[0, k] and np.hypot(*(state.points[0, k] - band)) < 1.0
+    cloud = tracker.particles[0, k]
+    assert np.hypot(*(cloud.mean(axis=0) - band)) < 2.0
+    assert np.abs(tracker.bank.state[k, :, 2:]).max() == 0.0
+
+
 def test_a_band_that_comes_back_shaded_is_reacquired() -> None:
     """Back at 0.7 of its colour's brightness (its shaded side): too dark for recovery's colours."""
     shaded = tuple(int(0.7 * c) for c in COLOURS[MARKERS[1]][::-1])
