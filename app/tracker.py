@@ -429,7 +429,6 @@ class Tracker:
             if sides is not None:
                 self._touching[[ka, kb]] = True
                 for k, centre, pixels in zip((ka, kb), *sides):
-                    bank.state[k, :, :2] += (centre - before[k]).astype(np.float32)  # the particles with it
                     self.points[k] = centre
                     self.shown[k] = pixels / self._tpose_area[k]
             elif gap < OCCUPIED_MARGIN:
@@ -441,14 +440,16 @@ class Tracker:
                 else:  # one blob, too small for both: it is one marker's
                     k = self._newcomer(ka, kb, good)
                     self.lost[k], self.points[k] = True, np.nan
-        # A cloud that has slid off the blob its estimate refines onto (a band's colour grown
-        # faint in a changed light, or half hidden) goes on to the nearest pixels of a like
-        # colour: it is brought back over the blob.
+        # The particles go with an estimate that took its side of a shared blob, and with one
+        # whose cloud has slid off the blob it refines onto (a band's colour grown faint in a
+        # changed light, or half hidden), which would go on to the nearest pixels of a like
+        # colour: that cloud is brought back over the blob, at rest.
         with np.errstate(invalid="ignore"):
-            off = ~self.lost & (area > 0) & (np.hypot(*(self.points - before).T) > np.sqrt(self._tpose_area / np.pi))
-        if off.any():
-            bank.state[off, :, :2] += (self.points[off] - before[off]).astype(np.float32)[:, None, :]
-            bank.state[off, :, 2:] = 0.0  # and what carried it off
+            off = ~self.lost & ~self._touching & (area > 0)
+            off &= np.hypot(*(self.points - before).T) > np.sqrt(self._tpose_area / np.pi)
+        moved = self._touching | off
+        bank.state[moved, :, :2] += (self.points[moved] - before[moved]).astype(np.float32)[:, None, :]
+        bank.state[off, :, 2:] = 0.0  # what carried it off
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""
