@@ -177,9 +177,11 @@ def bundle_adjust(
         resid = np.full(prob.shape, np.nan)
         resid[prob.obs] = np.linalg.norm(prob.project(vec, pts) - prob.obs_uv, axis=1)
         bad = resid > outlier_px
-        if round_ > 0 or bad.sum() <= 0.01 * np.isfinite(resid).sum():
-            break  # (almost) nothing mistracked: one solve is enough
-        work[bad] = np.nan  # mistracked: dropped before the second solve
+        if round_ > 0 or not bad.any():
+            break  # nothing mistracked: one solve is enough
+        # Mistracked: dropped before the second solve (the robust loss only softens a miss, and one
+        # of 50 px among 900 observations still pulled a camera to 1.8 px RMS, p8j5 seed 2).
+        work[bad] = np.nan
     # Every observation's miss (kept or not) through the final cameras and points.
     points = np.full((im.shape[0] * len(MARKERS), 3), np.nan)
     points[prob.point_id >= 0] = pts

@@ -70,6 +70,16 @@ def test_mistracked_observations_are_dropped() -> None:
     assert result.cameras[1].f == pytest.approx(cams[1].f, rel=0.01)
 
 
+def test_one_mistracked_observation_among_hundreds_is_dropped_too() -> None:
+    """A single miss of 50 px (1 of 960 observations): the robust loss only softens it, so it goes."""
+    cams, points, _ = _truth()
+    image = _images(cams, points)
+    image[40, 1, 3] += (40.0, 30.0)
+    result = bundle_adjust(_perturbed(cams), image, [SIZE, SIZE])
+    assert not result.used[40, 1, 3]
+    assert result.rms().max() < 0.05  # over the observations kept
+
+
 def test_frames_are_selected_and_thinned() -> None:
     image = np.zeros((50, 2, 6, 2))
     image[::2, 0, :3] = np.nan  # only 3 markers seen by both in even frames
