@@ -386,7 +386,10 @@ class Tracker:
         fast or hidden slides onto its twin's band, off the twin's estimate.
         Unless recovery's stricter colours see two blobs there, one under each
         filter: two bands that a shaded rim joins, which keep their filters'
-        estimates and show nothing the 3D can weigh (``shown`` 0).
+        estimates and show nothing the 3D can weigh (``shown`` 0). The
+        particles follow an estimate that took its side of a shared blob, and
+        one that refined more than its marker's T-pose radius away (the cloud
+        slid off its band), whose velocities are also zeroed.
         """
         before = self.points.copy()
         widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)  # no T-pose blob: no limit
