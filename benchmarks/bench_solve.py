@@ -25,7 +25,7 @@ Run: ``nice python benchmarks/bench_solve.py [--seeds 0 1 2] [--no-pipeline]``
    calibrate`` then ``armcap process`` on the session's videos, once with
    ``--arms twist`` and once with ``--arms minimal``).
 2. The One Euro filter's added latency at the default setting (1.0 Hz,
-   beta 0.05): a 20-unit step (time to 50% and 90%), ramps at 25, 100 and
+   beta 0.2, :data:`armcap.smoothing.BETA`): a 20-unit step (time to 50% and 90%), ramps at 25, 100 and
    300 units/s (steady lag), and the lag that best aligns the filtered with
    the raw hand tracks of a processed ``slow`` session (least squares over
    shifts, 1 ms steps), with the jitter and truth error it trades for it.
