@@ -177,9 +177,11 @@ class Pipeline:
         same-coloured twin (:func:`crowded_twins`), a marker one camera sees
         is placed on its ray at its chain neighbour's distance
         (:mod:`armcap.chains`), a blob on which two same-coloured markers line
-        up goes to the nearer one (:func:`nearer_twins`), and each lost filter
+        up goes to the nearer one (:func:`nearer_twins`), each lost filter
         is told where the 3D position puts its marker in its camera
-        (:meth:`Tracker.hint`).
+        (:meth:`Tracker.hint`), and the tracker how far each marker is from
+        each camera (:meth:`Tracker.depth`: which of two same-coloured
+        markers hides the other).
         """
         clock = time.perf_counter
         t0 = clock()
@@ -239,6 +241,7 @@ class Pipeline:
         for m in np.flatnonzero(state.lost.all(axis=0)):
             expected[:, m] = self._locate(int(m), x)
         self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
+        self.tracker.depth((x @ self.params[:, 8:11].T + 1.0).T)  # proportional to each camera's depth
         state.position, state.error, state.pinhole = x, err, points
 
     def _swap_views(self, state: TrackState, points: FloatArray, camera: int, i: int, j: int) -> None:

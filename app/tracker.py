@@ -95,6 +95,12 @@ OCCUPIED_MARGIN = 6.0
 #: A blob twice a marker's T-pose area, under two same-coloured markers' filters, is both
 #: bands touching (one alone, nearer the camera than in the T-pose, stays under it).
 MERGED_SHOWN = 2.0
+#: Of two same-coloured markers, the farther one's particles within this fraction of the nearer
+#: one's T-pose radius of where the nearer one is going count as off its colour: that band
+#: hides what is behind it.
+EXCLUDE = 1.0
+#: A marker is in front of its twin when nearer the camera by this fraction of the depth.
+FRONT_MARGIN = 0.02
 #: One marker's blob spans a circle of radius at most this times the square root of its
 #: T-pose area (a wider one has the room in it: :func:`armcap.refine.blob_centre`). On the
 #: simulator's marker ID buffer, a band's circle reached 0.91 and a glove's 1.05.
@@ -214,6 +220,7 @@ class Tracker:
         self.confidence: FloatArray = np.zeros(k)
         self.shown: FloatArray = np.full(k, np.nan)  # blob area against the T-pose's
         self._touching = np.zeros(k, bool)  # split from a same-coloured twin's blob this frame
+        self._depth: FloatArray = np.full(k, np.nan)  # each marker's depth in each camera (any scale)
         self._tpose_area: FloatArray = np.full(k, np.nan)
         self.follow_light = bool(follow_light)
         self.light: LightingGain | None = None
@@ -350,6 +357,7 @@ class Tracker:
         imgs = self._images = self.clutter.remove(imgs, self._lit_by)
         bank.predict()
         d2 = self._sq_distance(imgs, None)
+        self._exclude(d2)
         good = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
         self.lost |= good < self.min_good
         self._weigh(self._all, d2)
@@ -374,6 +382,36 @@ class Tracker:
             shown=self.shown.reshape(c, N_MARKERS).copy(),
         )
 
+    def _exclude(self, d2: npt.NDArray[np.float32]) -> None:
+        """Keep the particles of a marker behind its twin off the twin's band (in place).
+
+        Two same-coloured markers lined up in a camera show one blob, the
+        nearer one's (:meth:`depth` says which). The farther one's particles
+        within :data:`EXCLUDE` times the nearer one's T-pose radius of where
+        the nearer one is going (its last estimate plus its cloud's velocity)
+        get eq. 2 distance ``2 * good_distance``, as if off its colour. So the
+        farther filter sees only what shows of its own band beside the twin's
+        (its particles would otherwise slide onto the larger band), and is
+        lost when nothing does.
+
+        Args:
+            d2 : (K, N) float32, every particle's squared eq. 2 distance.
+        """
+        bank = self._require()
+        far = np.float32((2.0 * self.good_distance) ** 2)
+        for ka, kb in zip(*self._twins):
+            back = self._behind(ka, kb)
+            if back < 0:
+                continue
+            front = ka + kb - back
+            reach = EXCLUDE * np.sqrt(self._tpose_area[front] / np.pi)
+            if self.lost[front] or not np.isfinite(reach):
+                continue
+            going = (self.last[front] + bank.state[front, :, 2:].mean(axis=0)).astype(np.float32)
+            off = bank.state[back, :, :2] - going
+            inside = np.einsum("ij,ij->i", off, off) < np.float32(reach**2)
+            d2[back, inside] = np.maximum(d2[back, inside], far)
+
     def _refine(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> None:
         """Move every live estimate to its blob's centre (:mod:`armcap.refine`).
 
@@ -381,15 +419,16 @@ class Tracker:
         estimates would move to its centre, which is neither's. On a blob
         over :data:`MERGED_SHOWN` of a marker's T-pose area each takes its own
         side of it (:meth:`armcap.refine.BlobRefiner.split`); a smaller one is
-        one marker's, and of two filters on it the one that came from farther
-        is lost (as in :meth:`_fix_duplicates`): a filter whose marker went
-        fast or hidden slides onto its twin's band, off the twin's estimate.
-        Unless recovery's stricter colours see two blobs there, one under each
-        filter: two bands that a shaded rim joins, which keep their filters'
-        estimates and show nothing the 3D can weigh (``shown`` 0). The
-        particles follow an estimate that took its side of a shared blob, and
-        one that refined more than its marker's T-pose radius away (the cloud
-        slid off its band), whose velocities are also zeroed.
+        one marker's, and of two filters on it the one behind the other, else
+        the one that came from farther, is lost (:meth:`_newcomer`): a filter
+        whose marker went fast or hidden slides onto its twin's band. Unless
+        recovery's stricter colours see two blobs there, one under each
+        filter: two bands that a shaded rim joins, each filter takes its
+        blob's centre, and neither shows anything the 3D can weigh (``shown``
+        0). The particles follow an estimate that took its own part of a
+        shared blob, and one that refined more than its marker's T-pose
+        radius away (the cloud slid off its band), whose velocities are also
+        zeroed.
         """
         before = self.points.copy()
         widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)  # no T-pose blob: no limit
@@ -435,11 +474,13 @@ class Tracker:
                     self.points[k] = centre
                     self.shown[k] = pixels / self._tpose_area[k]
             elif gap < OCCUPIED_MARGIN:
-                if self._apart(imgs[cam], ka, kb, before):
-                    # Two bands that only the refining colours join: each filter keeps its estimate,
-                    # and neither view says how much of its marker it shows (the 3D gives them no weight).
-                    self.points[[ka, kb]] = before[[ka, kb]]
-                    self.shown[[ka, kb]] = 0.0
+                apart = self._apart(cam, imgs[cam], before[[ka, kb]], int(self.marker_of[ka]))
+                if apart is not None:
+                    # Two bands that only the refining colours join: each filter takes its own band's
+                    # blob of those colours, and its particles follow (they would slide onto the rim).
+                    # Neither view says how much of its marker it shows (the 3D gives them no weight).
+                    self._touching[[ka, kb]] = True
+                    self.points[[ka, kb]], self.shown[[ka, kb]] = apart, 0.0
                 else:  # one blob, too small for both: it is one marker's
                     k = self._newcomer(ka, kb, good)
                     self.lost[k], self.points[k] = True, np.nan
@@ -583,11 +624,12 @@ class Tracker:
         return good
 
     def _fix_duplicates(self, good: npt.NDArray[np.intp]) -> None:
-        """Two live filters of one colour on one spot: the one that came from farther is lost.
+        """Two live filters of one colour on one spot: one is lost (:meth:`_newcomer`).
 
-        The spot belongs to the marker that was there: a filter whose own
-        marker was hidden drifts onto its twin's blob, while the twin's filter
-        stays put. Which one has more good particles says nothing of that.
+        The spot belongs to the marker in front, else to the one that was
+        there: a filter whose own marker was hidden drifts onto its twin's
+        blob, while the twin's filter stays put. Which one has more good
+        particles says nothing of that.
         """
         a, b = self._twins
         if a.size == 0:
@@ -601,19 +643,34 @@ class Tracker:
             if not (self.lost[ka] or self.lost[kb]):
                 self.lost[self._newcomer(ka, kb, good)] = True
 
-    def _apart(self, img: Image, ka: int, kb: int, points: FloatArray) -> bool:
-        """Whether two same-coloured filters' ``points`` lie on two blobs of recovery's stricter
-        colours (each within its blob's reach, :func:`armcap.detect.find_blobs`)."""
-        mid = 0.5 * (points[ka] + points[kb])
-        centres, _, reach = self._blobs(ka // N_MARKERS, img, int(self.marker_of[ka]), _box(mid, NEAR_SEARCH), 1)
+    def _apart(self, camera: int, img: Image, points: FloatArray, marker: int) -> FloatArray | None:
+        """The centres ((2, 2) float) of the two blobs of recovery's stricter colours that two
+        same-coloured filters' ``points`` ((2, 2) float) lie on, each within its blob's reach
+        (:func:`armcap.detect.find_blobs`), or None when they do not lie on two."""
+        centres, _, reach = self._blobs(camera, img, marker, _box(points.mean(axis=0), NEAR_SEARCH), 1)
         if len(centres) < 2:
-            return False
-        gaps = np.hypot(*(points[[ka, kb], None, :] - centres[None]).transpose(2, 0, 1))  # (2, blobs)
+            return None
+        gaps = np.hypot(*(points[:, None, :] - centres[None]).transpose(2, 0, 1))  # (2, blobs)
         own = np.argmin(gaps, axis=1)
-        return bool(own[0] != own[1] and np.all(gaps[[0, 1], own] <= reach[own]))
+        if own[0] == own[1] or not np.all(gaps[[0, 1], own] <= reach[own]):
+            return None
+        return centres[own]
+
+    def _behind(self, ka: int, kb: int) -> int:
+        """Which of two filters' markers is behind the other in their camera (:meth:`depth`), -1 if not known."""
+        da, db = self._depth[[ka, kb]]
+        if da > db / (1.0 - FRONT_MARGIN):  # nan: False
+            return int(ka)
+        if db > da / (1.0 - FRONT_MARGIN):
+            return int(kb)
+        return -1
 
     def _newcomer(self, ka: int, kb: int, good: npt.NDArray[np.intp]) -> int:
-        """Of two filters on one spot, the one that came from farther (without history, the weaker)."""
+        """Of two filters on one spot, the one whose marker is behind the other (:meth:`depth`), else
+        the one that came from farther (without history, the weaker)."""
+        back = self._behind(ka, kb)
+        if back >= 0:
+            return back
         spot = 0.5 * (self.points[ka] + self.points[kb])
         came_a = np.hypot(*(self.last[ka] - spot))
         came_b = np.hypot(*(self.last[kb] - spot))
@@ -662,6 +719,15 @@ class Tracker:
             (k, 2) float pixel centres, largest blob first.
         """
         return self._blobs(camera, self._images[camera], marker, None, WIDE_STEP)[0]
+
+    def depth(self, depth: FloatArray) -> None:
+        """How far each marker is from each camera (any positive scale per camera), e.g. from
+        its 3D position: of two same-coloured markers, which one hides the other (:meth:`_exclude`).
+
+        Args:
+            depth : (c, 6) float, nan = unknown.
+        """
+        self._depth[:] = np.asarray(depth, dtype=np.float64).reshape(-1)
 
     def hint(self, expected: FloatArray) -> None:
         """Where the other cameras expect each marker (e.g. its 3D position projected).

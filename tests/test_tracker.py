@@ -197,10 +197,10 @@ def test_two_same_coloured_bands_joined_by_shading_keep_their_filters() -> None:
     """The left elbow's band under the right shoulder's, both half hidden, a shaded rim between them.
 
     The rim is the refining colours' but not recovery's: the two bands make one blob for
-    the one and two blobs for the other. Both filters keep their estimates, on their own
-    bands, and neither view claims to show its marker (the 3D gives them no weight). (Their
-    particles, free to roam both bands, then drift toward the rim: a frame or two later one
-    filter is dropped as on one blob.)
+    the one and two blobs for the other. Each filter takes the centre of its own band's blob
+    of recovery's colours, and its particles follow; neither view claims to show its marker
+    (the 3D gives them no weight). (The particles, free to roam both bands, drift toward the
+    rim again: a few frames later one filter is dropped as on one blob.)
     """
     rs, le = 2, 4  # both pink
     pink = COLOURS[MARKERS[rs]][::-1]
@@ -225,10 +225,9 @@ def test_two_same_coloured_bands_joined_by_shading_keep_their_filters() -> None:
         tracker.reseed(cam, le, elbow[cam], spread=3.0)
     state = tracker.update(joined())
     assert not state.lost[:, [rs, le]].any()
-    for cam in range(2):  # each on its own band's side of the rim
-        assert np.hypot(*(state.points[cam, rs] - shoulder[cam])) < 8.0, state.points[cam]
-        assert np.hypot(*(state.points[cam, le] - elbow[cam])) < 8.0, state.points[cam]
-        assert state.points[cam, rs, 1] < state.points[cam, le, 1] - 6.0, state.points[cam]
+    for cam in range(2):  # each on its own band, not where its particles drifted toward the rim
+        assert np.hypot(*(state.points[cam, rs] - shoulder[cam])) < 1.0, state.points[cam]
+        assert np.hypot(*(state.points[cam, le] - elbow[cam])) < 1.0, state.points[cam]
     assert np.all(state.shown[:, [rs, le]] == 0.0), state.shown
 
 
@@ -456,3 +455,85 @@ def test_a_band_that_comes_back_shaded_is_reacquired() -> None:
         assert np.all(np.hypot(*(centres - truth(45, 0)[1]).T) > 60)
 
     band_comes_back(4, lambda img, centre: disc(img, centre, RADII[1], shaded), unseen_by_recovery)
+
+
+def _crossing(tracker: Tracker, scene: Scene, steps: int) -> list:
+    """The pink left elbow's disc slides over the pink right shoulder's, nearer the camera, and
+    covers it; returns each frame's state. The shoulder's filter was there first."""
+    rs, le = 2, 4
+    pink = COLOURS[MARKERS[rs]][::-1]
+    spot = np.array([300.0, 300.0])
+    start = spot + (48.0, 0.0)
+    for cam in range(2):
+        tracker.reseed(cam, rs, spot, spread=2.0)
+        tracker.reseed(cam, le, start, spread=2.0)
+    states = []
+    for i in range(1, steps + 1):
+        elbow = spot + (max(48.0 - 8.0 * i, 0.0), 0.0)
+        frames = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
+        for img in frames:
+            disc(img, spot, RADII[rs], pink)
+            disc(img, elbow, RADII[le] + 2, pink)  # in front, and hiding the shoulder at the end
+        states.append(tracker.update(frames))
+    return states
+
+
+def test_a_band_passing_in_front_of_its_twin_keeps_its_filter() -> None:
+    """With the 3D's depths (:meth:`Tracker.depth`), the marker behind is the one lost.
+
+    The elbow's filter came from farther, so by motion alone it would be the one to go
+    (:meth:`Tracker._newcomer`); but the elbow is nearer the camera: the shoulder's
+    particles on the elbow's band count as off its colour (:meth:`Tracker._exclude`), and
+    once its band is covered its filter is lost while the elbow's keeps its disc."""
+    rs, le = 2, 4
+    scene = Scene(8)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=8)
+    tracker.start(scene.frame(0))
+    depth = np.ones((2, 6))
+    depth[:, le] = 0.8
+    tracker.depth(depth)
+    states = _crossing(tracker, scene, 10)
+    for state in states[-3:]:
+        assert not state.lost[:, le].any()
+        assert np.hypot(*(state.points[:, le] - (300.0, 300.0)).T).max() < 3.0, state.points[:, le]
+        assert state.lost[:, rs].all() and np.isnan(state.points[:, rs]).all()
+
+
+def test_without_depths_the_filter_that_came_from_farther_goes() -> None:
+    """The same crossing with no 3D (before a calibration): the elbow's filter, the newcomer, is lost."""
+    rs, le = 2, 4
+    scene = Scene(8)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=8)
+    tracker.start(scene.frame(0))
+    state = _crossing(tracker, scene, 10)[-1]
+    assert state.lost[:, le].all()
+    assert np.hypot(*(state.points[:, rs] - (300.0, 300.0)).T).max() < 3.0
+
+
+def test_a_band_beside_a_nearer_twin_keeps_its_particles_off_the_twin() -> None:
+    """A pink shoulder band 2 px from the larger pink elbow band, which is nearer the camera.
+
+    The shoulder's particles spread over both discs, and their mean slides toward the larger
+    one until the filter refines onto the elbow's disc. Those on the elbow's band count as off
+    the shoulder's colour (:meth:`Tracker._exclude`): the filter stays on its own disc."""
+    rs, le = 2, 4
+    scene = Scene(9)
+    pink = COLOURS[MARKERS[rs]][::-1]
+    shoulder = np.array([300.0, 300.0])
+    elbow = shoulder + (RADII[rs] + 16 + 2, 0.0)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=9)
+    tracker.start(scene.frame(0))
+    depth = np.ones((2, 6))
+    depth[:, le] = 0.8
+    tracker.depth(depth)
+    for cam in range(2):
+        tracker.reseed(cam, rs, shoulder, spread=2.0)
+        tracker.reseed(cam, le, elbow, spread=2.0)
+    for i in range(1, 30):
+        frames = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
+        for img in frames:
+            disc(img, shoulder, RADII[rs], pink)
+            disc(img, elbow, 16, pink)
+        state = tracker.update(frames)
+        assert np.hypot(*(state.points[:, rs] - shoulder).T).max() < 3.0, (i, state.points[:, rs])
+        assert np.hypot(*(state.points[:, le] - elbow).T).max() < 3.0, (i, state.points[:, le])
