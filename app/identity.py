@@ -366,6 +366,33 @@ def wrong_views(
     return wrong
 
 
+def placed_on_slivers(placed: npt.ArrayLike, points: FloatArray, shown: FloatArray) -> npt.NDArray[np.bool_]:
+    """The markers placed from one view (:func:`armcap.chains.place_single_view`) that is a sliver.
+
+    A view that shows less than :data:`SLIVER` of its marker (a limb in front)
+    is off the marker's centre by several pixels, and a position on its ray
+    at a neighbour's distance is off by tens of body units. Such a position
+    still tells the tracker where to look, but it is not worth reporting.
+
+    Args:
+        placed : (6,) bool, the markers placed from one view.
+        points : (c, 6, 2) float, this frame's points, nan = lost.
+        shown : (c, 6) float, how much of its marker each view shows (nan = unknown).
+
+    Returns:
+        (6,) bool.
+
+    Raises:
+        ValueError: on arrays of the wrong shape.
+    """
+    placed = np.asarray(placed, dtype=bool)
+    check_shape(points, (None, len(placed), 2), "points")
+    check_shape(shown, points.shape[:2], "shown")
+    with np.errstate(invalid="ignore"):
+        sliver = np.isfinite(points[..., 0]) & (shown < SLIVER)  # nan compares False
+    return placed & sliver.any(axis=0)
+
+
 #: Two same-coloured markers triangulated closer than this (body units, about 8 cm)
 #: are one: an elbow band and a shoulder band touching are farther apart.
 CROWDED = 20.0

@@ -20,7 +20,8 @@ from .calibration.triangulate import confidence_from_error, project_all, triangu
 from .chains import SegmentLengths, implausible, place_single_view
 from .errors import ArmcapError
 from .fit import fit_chains, view_confidence
-from .identity import crowded_twins, find_swaps, fundamental, locate, nearer_twins, wrong_views
+from .identity import (crowded_twins, find_swaps, fundamental, locate, nearer_twins, placed_on_slivers,
+                       wrong_views)
 from .markers import MARKERS, RGB
 from .hold import BACK, EASE, HOLD, PoseHold
 from .hold import REST_POSE as _ARM_REST
@@ -176,12 +177,14 @@ class Pipeline:
         lengths (:func:`armcap.chains.implausible`) or sits on its
         same-coloured twin (:func:`crowded_twins`), a marker one camera sees
         is placed on its ray at its chain neighbour's distance
-        (:mod:`armcap.chains`), a blob on which two same-coloured markers line
-        up goes to the nearer one (:func:`nearer_twins`), each lost filter
-        is told where the 3D position puts its marker in its camera
-        (:meth:`Tracker.hint`), and the tracker how far each marker is from
-        each camera (:meth:`Tracker.depth`: which of two same-coloured
-        markers hides the other).
+        (:mod:`armcap.chains`; not reported when that view is a sliver of
+        its marker, :func:`placed_on_slivers`), a blob on which two
+        same-coloured markers line up goes to the nearer one
+        (:func:`nearer_twins`), each lost filter is told where the 3D
+        position puts its marker in its camera (:meth:`Tracker.hint`), and
+        the tracker how far each marker is from each camera
+        (:meth:`Tracker.depth`: which of two same-coloured markers hides the
+        other).
         """
         clock = time.perf_counter
         t0 = clock()
@@ -242,7 +245,10 @@ class Pipeline:
             expected[:, m] = self._locate(int(m), x)
         self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
         self.tracker.depth((x @ self.params[:, 8:11].T + 1.0).T)  # proportional to each camera's depth
-        state.position, state.error, state.pinhole = x, err, points
+        # A marker placed from a sliver of its band guides the tracker, but is not reported:
+        # the bones hold it (:mod:`armcap.hold`).
+        rough = placed_on_slivers(placed, points, state.shown)
+        state.position, state.error, state.pinhole = np.where(rough[:, None], np.nan, x), err, points
 
     def _swap_views(self, state: TrackState, points: FloatArray, camera: int, i: int, j: int) -> None:
         """Markers ``i`` and ``j`` trade places in one camera: its filters, and this frame's views of them."""

@@ -2,10 +2,11 @@
 
 import cv2
 import numpy as np
+import pytest
 
 from armcap.calibration.dlt import solve_dlt
 from armcap.calibration.poses import POSE_TARGETS
-from armcap.identity import epipolar_distance, find_swaps, fundamental, nearer_twins
+from armcap.identity import SLIVER, epipolar_distance, find_swaps, fundamental, nearer_twins, placed_on_slivers
 from armcap.chains import NOMINAL
 from armcap.markers import INDEX
 
@@ -278,3 +279,17 @@ def test_views_that_meet_where_the_body_cannot_be_are_dropped():
     x, err, _ = triangulate(p, one)
     wrong = wrong_views(p, one, err, body, NOMINAL, broken=np.eye(6, dtype=bool)[le])
     assert wrong[:, le].tolist() == [True, False]
+
+
+def test_a_marker_placed_from_a_sliver_alone_is_not_worth_reporting():
+    placed = np.array([True, True, True, False, False, False])
+    points = np.ones((2, 6, 2))
+    points[1, :3] = np.nan  # markers 0-2 seen by camera 0 alone
+    shown = np.ones((2, 6))
+    shown[0, 0] = SLIVER / 2  # a sliver: a limb in front
+    shown[0, 1] = np.nan  # not known
+    shown[1, 2] = 0.0  # the lost view's does not count
+    shown[0, 3] = 0.0  # a sliver, but triangulated with the other view
+    assert placed_on_slivers(placed, points, shown).tolist() == [True, False, False, False, False, False]
+    with pytest.raises(ValueError, match="shown"):
+        placed_on_slivers(placed, points, shown[:, :5])
