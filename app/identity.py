@@ -27,7 +27,7 @@ from typing import Sequence
 import numpy as np
 import numpy.typing as npt
 
-from .calibration.triangulate import project_all, triangulate
+from .calibration.triangulate import depth_all, project_all, triangulate
 from .chains import NOMINAL, SEGMENTS, misfit, on_sphere, rays
 from .types import FloatArray, check_shape
 
@@ -263,7 +263,7 @@ def nearer_twins(params: FloatArray, points: FloatArray, position: FloatArray,
     check_shape(points, (len(params), None, 2), "points")
     check_shape(position, (points.shape[1], 3), "position")
     proj = project_all(params, position)  # (c, 6, 2)
-    depth = position @ np.asarray(params)[:, 8:11].T + 1.0  # (6, c), proportional to each camera's depth
+    depth = depth_all(params, position).T  # (6, c)
     out = []
     for i, j in pairs:
         for a, b in ((i, j), (j, i)):

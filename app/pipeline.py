@@ -16,7 +16,7 @@ import numpy as np
 
 from .calibration.file import Calibration
 from .calibration.poses import average_pose_points, calibrate_poses
-from .calibration.triangulate import confidence_from_error, project_all, triangulate
+from .calibration.triangulate import confidence_from_error, depth_all, project_all, triangulate
 from .chains import SegmentLengths, implausible, place_single_view
 from .errors import ArmcapError
 from .fit import fit_chains, view_confidence
@@ -244,7 +244,7 @@ class Pipeline:
         for m in np.flatnonzero(state.lost.all(axis=0)):
             expected[:, m] = self._locate(int(m), x)
         self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
-        self.tracker.depth((x @ self.params[:, 8:11].T + 1.0).T)  # proportional to each camera's depth
+        self.tracker.depth(depth_all(self.params, x))
         # A marker placed from a sliver of its band guides the tracker, but is not reported:
         # the bones hold it (:mod:`armcap.hold`).
         rough = placed_on_slivers(placed, points, state.shown)

@@ -84,6 +84,25 @@ def project_all(params: npt.ArrayLike, points: npt.ArrayLike) -> FloatArray:
         return h[..., :2] / h[..., 2:]
 
 
+def depth_all(params: npt.ArrayLike, points: npt.ArrayLike) -> FloatArray:
+    """How far 3D points are from every camera, each camera at its own scale.
+
+    The third homogeneous coordinate of eq. 6 (``P[2] . (X, 1)``, with
+    ``P[2, 3] = 1``): proportional to the depth along the camera's axis, by
+    a positive scale when the body frame's origin is in front of the camera.
+    It orders points by nearness to one camera, not across cameras.
+
+    Args:
+        params: (c, 11) float, DLT parameters.
+        points: (m, 3) float; nan rows give nan.
+
+    Returns:
+        (c, m) float.
+    """
+    row = projection_matrices(params)[:, 2]  # (c, 4)
+    return np.einsum("cj,mj->cm", row[:, :3], np.asarray(points, dtype=np.float64)) + row[:, 3:]
+
+
 def triangulate(
     params: npt.ArrayLike, image: npt.ArrayLike, refine: int = REFINE_PASSES
 ) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int64]]:

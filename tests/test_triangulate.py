@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from armcap.calibration.dlt import project, solve_dlt
-from armcap.calibration.triangulate import confidence_from_error, project_all, triangulate
+from armcap.calibration.triangulate import confidence_from_error, depth_all, project_all, triangulate
 
 K = np.array([[600.0, 0.0, 320.0], [0.0, 600.0, 240.0], [0.0, 0.0, 1.0]])
 
@@ -109,3 +109,15 @@ def test_confidence_from_error() -> None:
     assert confidence_from_error(2.0).shape == ()
     with pytest.raises(ValueError):
         confidence_from_error(1.0, scale_px=0.0)
+
+
+def test_depth_is_proportional_to_each_cameras_own_depth() -> None:
+    params, cams = _rig([-0.5, 0.5])
+    pts = np.random.default_rng(7).uniform(-150.0, 150.0, size=(20, 3))
+    pts[3] = np.nan
+    d = depth_all(params, pts)
+    assert d.shape == (2, 20) and np.isnan(d[:, 3]).all()
+    for c, (rvec, tvec) in enumerate(cams):
+        z = (pts @ cv2.Rodrigues(rvec)[0].T + tvec)[:, 2]  # the camera's own depth
+        ratio = np.delete(d[c] / z, 3)
+        assert ratio.min() > 0 and np.ptp(ratio) < 1e-9 * ratio.mean()
