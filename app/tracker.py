@@ -595,9 +595,10 @@ class Tracker:
                     reseeded.append(int(k))
                     hinted.append(int(k))
                     continue
+            gave_way = bool(self._hint_failed[k])
             self._hint_failed[k] = False  # searched this frame: the next hint is tried again
-            if self.lost_for[k] > PATIENT_AFTER and (self.frame + k) % 2:
-                continue  # long hidden: search every other frame
+            if self.lost_for[k] > PATIENT_AFTER and (self.frame + k) % 2 and not gave_way:
+                continue  # long hidden: search every other frame (a hint that failed has its turn)
             img = imgs[k // N_MARKERS]
             blob = None
             if np.all(np.isfinite(self.last[k])):

@@ -457,6 +457,34 @@ def test_a_band_that_comes_back_shaded_is_reacquired() -> None:
     band_comes_back(4, lambda img, centre: disc(img, centre, RADII[1], shaded), unseen_by_recovery)
 
 
+@pytest.mark.parametrize("hidden_until", [12, 13])  # both parities of the every-other-frame search
+def test_a_long_lost_band_is_found_shaded_while_the_hint_points_elsewhere(hidden_until: int) -> None:
+    """Lost for longer than PATIENT_AFTER, back shaded (only the refining colours see it) near where
+    it was lost, while the other views point at an empty spot: the search the failed hint gives way
+    to finds it, whatever the frame's parity."""
+    scene = Scene(4)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=4)
+    tracker.start(scene.frame(0))
+    band, shaded = 1, tuple(int(0.7 * c) for c in COLOURS[MARKERS[1]][::-1])
+    wrong = np.full((2, 6, 2), np.nan)
+    wrong[:, band] = (600.0, 60.0)  # nothing there
+    back = None
+    for i in range(1, hidden_until + 8):
+        imgs = scene.frame(min(i, 8), (band,))  # the scene stands still from frame 8 on
+        if i >= hidden_until:
+            for cam, img in enumerate(imgs):
+                disc(img, truth(8, cam)[band], RADII[band], shaded)
+        if i > 8:
+            tracker.hint(wrong)
+        state = tracker.update(imgs)
+        if i < hidden_until:
+            assert state.lost[:, band].all(), i
+        elif not state.lost[:, band].any() and np.all(errors(state.points, 8)[:, band] < 3.0):
+            back = i
+            break
+    assert back is not None and back <= hidden_until + 2, back
+
+
 def _crossing(tracker: Tracker, scene: Scene, steps: int) -> list:
     """The pink left elbow's disc slides over the pink right shoulder's, nearer the camera, and
     covers it; returns each frame's state. The shoulder's filter was there first."""
