@@ -39,8 +39,8 @@ if TYPE_CHECKING:
 #: Frames triangulated and solved together by an offline run.
 BATCH = 32
 
-#: A marker is placed from one view only this many frames after both saw it
-#: (its last two-view position decides between the ray's two crossings).
+#: A marker is placed from one view only this many frames after it last had a position, from
+#: two views or placed (that position decides between the ray's two crossings).
 RECENT = 15
 #: Confidence factor of a marker placed from one view (:mod:`armcap.chains`).
 SINGLE_VIEW_CONFIDENCE = 0.5
@@ -227,7 +227,7 @@ class Pipeline:
         known = np.isfinite(x[:, 0])
         self._previous[known] = x[known]
         self._age = np.where(known, 0, self._age + 1)
-        recent = np.where((self._age <= RECENT)[:, None], self._previous, np.nan)
+        recent = np.where((self._placed_age <= RECENT)[:, None], self._placed, np.nan)
         x, placed = place_single_view(self.params, points, x, self.lengths.lengths, recent)
         hidden = nearer_twins(self.params, points, x, self._pairs) if self._pairs else []
         if hidden:  # a blob that two same-coloured markers line up on is the nearer one's

@@ -1,0 +1,44 @@
+"""The pipeline's 3D stage on exact views: markers placed from one view, frame after frame."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armcap.calibration.file import Calibration, CameraCalibration, now_iso
+from armcap.calibration.triangulate import project_all
+from armcap.markers import MARKERS, REFERENCE_COLOURS, parse_colour
+from armcap.pipeline import RECENT, Pipeline
+from armcap.tracker import TrackState
+
+COLOURS = {name: parse_colour(REFERENCE_COLOURS[name]) for name in MARKERS}
+#: Both arms held out and bent: right_hand .. left_hand, body units, the nominal segment lengths.
+BODY = np.array([[-125.0, -50.0, 40.0], [-110.0, 0.0, 40.0], [-50.0, 0.0, 0.0],
+                 [50.0, 0.0, 0.0], [110.0, 0.0, 40.0], [125.0, -50.0, 40.0]])
+
+
+def _state(params: np.ndarray, hide: tuple[int, int] | None = None) -> TrackState:
+    """Exact views of BODY, with one (camera, marker) lost."""
+    points = project_all(params, BODY)
+    lost = np.zeros((2, 6), bool)
+    if hide is not None:
+        points[hide], lost[hide] = np.nan, True
+    return TrackState(points=points, confidence=np.where(lost, 0.0, 1.0), lost=lost,
+                      shown=np.where(lost, np.nan, 1.0))
+
+
+def test_a_marker_one_camera_lost_long_ago_is_still_placed_from_the_other(stereo_dlt: np.ndarray) -> None:
+    """Each frame's one-view position leads to the next frame's: the left shoulder, lost by camera 1
+    for three times RECENT frames, stays on its ray at shoulder width from the right shoulder, and
+    camera 1 is told where to look for it."""
+    calibration = Calibration([CameraCalibration(p, (640, 480), 0.0, 20) for p in stereo_dlt], now_iso())
+    pipeline = Pipeline(COLOURS, calibration)
+    for _ in range(5):
+        pipeline.solve([_state(stereo_dlt)], [0], [0.0])
+    pipeline.tracker.hint(np.full((2, 6, 2), np.nan))
+    for i in range(3 * RECENT):
+        state = _state(stereo_dlt, hide=(1, 3))
+        pipeline.solve([state], [5 + i], [(5 + i) / 30.0])
+        assert state.position is not None
+        np.testing.assert_allclose(state.position[3], BODY[3], atol=1e-6, err_msg=f"frame {i}")
+        np.testing.assert_allclose(pipeline.tracker.hints[1 * 6 + 3], project_all(stereo_dlt, BODY)[1, 3],
+                                   atol=1e-6)
