@@ -95,9 +95,9 @@ OCCUPIED_MARGIN = 6.0
 #: A blob twice a marker's T-pose area, under two same-coloured markers' filters, is both
 #: bands touching (one alone, nearer the camera than in the T-pose, stays under it).
 MERGED_SHOWN = 2.0
-#: Of two same-coloured markers, the farther one's particles within this fraction of the nearer
-#: one's T-pose radius of where the nearer one is going count as off its colour: that band
-#: hides what is behind it.
+#: A filter's particles within this fraction of its same-coloured twin's T-pose radius of where
+#: the twin is going count as off its colour, when the twin is apart from it or nearer the camera
+#: (that band hides what is behind it).
 EXCLUDE = 1.0
 #: A marker is in front of its twin when nearer the camera by this fraction of the depth.
 FRONT_MARGIN = 0.02
@@ -383,34 +383,41 @@ class Tracker:
         )
 
     def _exclude(self, d2: npt.NDArray[np.float32]) -> None:
-        """Keep the particles of a marker behind its twin off the twin's band (in place).
+        """Keep each filter's particles off its same-coloured twin's band (in place).
 
-        Two same-coloured markers lined up in a camera show one blob, the
-        nearer one's (:meth:`depth` says which). The farther one's particles
-        within :data:`EXCLUDE` times the nearer one's T-pose radius of where
-        the nearer one is going (its last estimate plus its cloud's velocity)
-        get eq. 2 distance ``2 * good_distance``, as if off its colour. So the
-        farther filter sees only what shows of its own band beside the twin's
-        (its particles would otherwise slide onto the larger band), and is
-        lost when nothing does.
+        A filter's particles within :data:`EXCLUDE` times its live twin's
+        T-pose radius of where the twin is going (its last estimate plus its
+        cloud's velocity) get eq. 2 distance ``2 * good_distance``, as if off
+        its colour, when the twin's band cannot be this filter's:
+
+        - the two markers are apart (the twin's disc and this filter's last
+          one do not overlap): the few particles that strayed that far would
+          otherwise take the filter over to the twin's evenly lit band;
+        - the twin is nearer the camera (:meth:`depth`): two markers lined up
+          in a camera show one blob, the nearer one's. The farther filter sees
+          only what shows of its own band beside the twin's (its particles
+          would otherwise slide onto the larger band), and is lost when
+          nothing does.
 
         Args:
             d2 : (K, N) float32, every particle's squared eq. 2 distance.
         """
         bank = self._require()
         far = np.float32((2.0 * self.good_distance) ** 2)
+        radius = np.sqrt(self._tpose_area / np.pi)
         for ka, kb in zip(*self._twins):
             back = self._behind(ka, kb)
-            if back < 0:
-                continue
-            front = ka + kb - back
-            reach = EXCLUDE * np.sqrt(self._tpose_area[front] / np.pi)
-            if self.lost[front] or not np.isfinite(reach):
-                continue
-            going = (self.last[front] + bank.state[front, :, 2:].mean(axis=0)).astype(np.float32)
-            off = bank.state[back, :, :2] - going
-            inside = np.einsum("ij,ij->i", off, off) < np.float32(reach**2)
-            d2[back, inside] = np.maximum(d2[back, inside], far)
+            for mine, twin in ((ka, kb), (kb, ka)):
+                reach = EXCLUDE * radius[twin]
+                if self.lost[twin] or not np.isfinite(reach):
+                    continue
+                going = (self.last[twin] + bank.state[twin, :, 2:].mean(axis=0)).astype(np.float32)
+                apart = np.hypot(*(self.last[mine] - going)) > radius[mine] + radius[twin]  # nan: False
+                if mine != back and not apart:
+                    continue
+                off = bank.state[mine, :, :2] - going
+                inside = np.einsum("ij,ij->i", off, off) < np.float32(reach**2)
+                d2[mine, inside] = np.maximum(d2[mine, inside], far)
 
     def _refine(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> None:
         """Move every live estimate to its blob's centre (:mod:`armcap.refine`).

@@ -565,3 +565,32 @@ def test_a_band_beside_a_nearer_twin_keeps_its_particles_off_the_twin() -> None:
         state = tracker.update(frames)
         assert np.hypot(*(state.points[:, rs] - shoulder).T).max() < 3.0, (i, state.points[:, rs])
         assert np.hypot(*(state.points[:, le] - elbow).T).max() < 3.0, (i, state.points[:, le])
+
+
+def test_particles_that_strayed_onto_a_twin_apart_from_its_own_band_count_for_nothing() -> None:
+    """A third of the pink elbow's particles land on the pink shoulder's disc, 60 px away (they
+    spread that far at speed). With no depths at all, the twin's band is still not the elbow's
+    (:meth:`Tracker._exclude`): the filter stays on its own disc, and its strays die out."""
+    rs, le = 2, 4
+    scene = Scene(10)
+    pink = COLOURS[MARKERS[rs]][::-1]
+    shoulder = np.array([300.0, 300.0])
+    elbow = shoulder + (60.0, 0.0)
+    tracker = Tracker(COLOURS, n_cameras=2, seed=10)
+    tracker.start(scene.frame(0))
+    for cam in range(2):
+        tracker.reseed(cam, rs, shoulder, spread=2.0)
+        tracker.reseed(cam, le, elbow, spread=2.0)
+    strays = tracker.particles.shape[2] // 3
+    for i in range(1, 12):
+        if i == 2:
+            tracker.bank.state.reshape(2, 6, -1, 4)[:, le, :strays, :2] = shoulder.astype(np.float32)
+        frames = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
+        for img in frames:
+            disc(img, shoulder, 16, pink)  # the larger band
+            disc(img, elbow, RADII[le], pink)
+        state = tracker.update(frames)
+        assert np.hypot(*(state.points[:, le] - elbow).T).max() < 3.0, (i, state.points[:, le])
+        assert np.hypot(*(state.points[:, rs] - shoulder).T).max() < 3.0, (i, state.points[:, rs])
+    on_twin = np.hypot(*(tracker.particles[:, le] - shoulder).transpose(2, 0, 1)) < 16
+    assert on_twin.mean() < 0.02, on_twin.mean(axis=1)
