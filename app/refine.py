@@ -238,6 +238,11 @@ class BlobRefiner:
                 big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
                 if big.size == 0:
                     continue
+                # A ring round the arm, the estimate on the arm inside it: the ring's box holds the
+                # estimate, and its centroid may be farther than a piece of the ring cut off from it.
+                x, y, bw, bh = stats[big, :4].T
+                round_it = big[(x <= col) & (col < x + bw) & (y <= row) & (row < y + bh)]
+                big = round_it if round_it.size else big
                 label = big[int(np.argmin(np.hypot(*(cents[big] - local).T)))]
                 pixels, blob = stats[label, cv2.CC_STAT_AREA], labels == label
                 beside[t] = True

@@ -219,3 +219,18 @@ def test_a_hue_nearer_another_colour_is_not_the_markers(refiner):
     out, area = refiner.refine(img, np.array([[62.0, 58.0]]), [pink])
     np.testing.assert_allclose(out[0], (60.5, 60.5), atol=0.5)
     assert area[0] > 0
+
+
+def test_an_estimate_inside_a_ring_takes_the_ring_not_a_piece_cut_off_it(refiner):
+    """A band seen end on: a ring round the forearm, the sleeve's end covering one spot of it,
+    which leaves a short piece apart. The estimate on the arm inside the ring is nearer that
+    piece's centroid than the ring's, but the ring is the blob round it."""
+    img = np.full((120, 160, 3), 70, np.uint8)
+    pink = COLOURS["left_elbow"][::-1]
+    cv2.circle(img, (80, 60), 20, pink, -1)
+    cv2.circle(img, (80, 60), 13, (60, 90, 140), -1)  # the forearm's end inside it
+    cv2.line(img, (80, 60), (100, 45), (40, 40, 40), 4)  # the sleeve cuts the ring twice ...
+    cv2.line(img, (80, 60), (100, 75), (40, 40, 40), 4)  # ... leaving a piece on the right
+    est = np.array([[88.0, 60.0]])  # on the arm, right of centre
+    out, area = refiner.refine(img, est, [INDEX["left_elbow"]])
+    np.testing.assert_allclose(out[0], (80.5, 60.5), atol=1.0)
