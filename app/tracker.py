@@ -229,7 +229,7 @@ class Tracker:
         self.frame = 0
         self.lost_for = np.zeros(k, np.intp)  # frames each filter has been lost
         self.hints: FloatArray = np.full((k, 2), np.nan)  # where the other views expect a lost marker
-        self._hint_failed = np.zeros(k, bool)  # reseeded on a hint last frame and still lost
+        self._skip_hint = np.zeros(k, bool)  # a filter that drifted off: its next hint may be where it went
         self._off_blob = np.zeros(k, np.intp)  # frames each live estimate has sat on no blob of its colour
         self._blob_cache: dict[tuple, tuple[FloatArray, FloatArray]] = {}
         self._images: list[Image] = []  # this frame's, for blobs()
@@ -458,7 +458,7 @@ class Tracker:
             self._off_blob[drifted] = 0
             # A hint put it there as likely as not (the other camera's view of the same wrong
             # spot): recovery searches for its blob first.
-            self._hint_failed |= drifted
+            self._skip_hint |= drifted
         # Two same-coloured bands that touch make one blob, whose centre is neither's. On
         # a blob big enough for both, each filter takes its own side (from where it last
         # was) and its particles move with it; a smaller blob is one marker's.
@@ -582,53 +582,71 @@ class Tracker:
         return None
 
     def _recover(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> npt.NDArray[np.intp]:
-        """Re-detect and reseed the lost filters; return the updated good counts."""
-        bank = self._require()
-        reseeded: list[int] = []
+        """Re-detect and reseed the lost filters; return the updated good counts.
+
+        A lost filter with a hint (:meth:`hint`) is reseeded there first. One
+        that the hint does not bring back, or that has none, searches round
+        its last position and, in turns, the whole image, in the same frame.
+        """
         self.lost_for = np.where(self.lost, self.lost_for + 1, 0)
-        hinted: list[int] = []
-        for k in np.flatnonzero(self.lost):
-            hint = self.hints[k]
-            if np.all(np.isfinite(hint)) and not self._hint_failed[k]:
-                # Where the other views put it: on the free blob nearest to that, else right there.
-                blob = self._free_blob(imgs[k // N_MARKERS], k, _box(hint, HINT_SEARCH), 1, near=hint)
-                if blob is not None:
-                    bank.reseed([k], blob[0][None], max(2.0, blob[1]))
-                elif not self._claimed(k, hint, 0.0):
-                    bank.reseed([k], hint[None], HINT_SPREAD)
-                else:
-                    blob = False
-                if blob is not False:
-                    reseeded.append(int(k))
-                    hinted.append(int(k))
-                    continue
-            gave_way = bool(self._hint_failed[k])
-            self._hint_failed[k] = False  # searched this frame: the next hint is tried again
-            if self.lost_for[k] > PATIENT_AFTER and (self.frame + k) % 2 and not gave_way:
-                continue  # long hidden: search every other frame (a hint that failed has its turn)
-            img = imgs[k // N_MARKERS]
-            blob = None
-            if np.all(np.isfinite(self.last[k])):
-                blob = self._free_blob(img, k, _box(self.last[k], NEAR_SEARCH), 1)
-                if blob is None:
-                    blob = self._shaded_blob(img, k, _box(self.last[k], NEAR_SEARCH))
-            if blob is None and (self.frame + k) % WIDE_EVERY == 0:
-                blob = self._free_blob(img, k, None, WIDE_STEP)
-            if blob is not None:
-                bank.reseed([k], blob[0][None], max(2.0, blob[1]))
-                reseeded.append(int(k))
-            elif np.all(np.isfinite(self.last[k])):
-                bank.reseed([k], self.last[k][None], SEED_RADIUS)  # park at the last position
-        if reseeded:
-            ks = np.array(reseeded)
-            d2 = self._sq_distance(imgs, ks)
-            good = good.copy()
-            good[ks] = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
-            self._weigh(ks, d2)
-            self.lost[ks] = good[ks] < self.min_good
-            self.points[ks] = np.where(self.lost[ks, None], np.nan, bank.estimate()[ks])
-            if hinted:  # a hint that found nothing gives way to a search next frame
-                self._hint_failed[hinted] = self.lost[hinted]
+        hinted = [k for k in np.flatnonzero(self.lost) if self._reseed_on_hint(imgs, int(k))]
+        good = self._measure(imgs, hinted, good)
+        searched = [k for k in np.flatnonzero(self.lost) if self._search(imgs, int(k))]
+        return self._measure(imgs, searched, good)
+
+    def _reseed_on_hint(self, imgs: list[Image], k: int) -> bool:
+        """Reseed lost filter ``k`` where the other views put it: on the free blob nearest to
+        that, else right there unless a live filter of its colour sits there; whether it was."""
+        if self._skip_hint[k]:
+            self._skip_hint[k] = False  # this once, its blob is searched for first
+            return False
+        hint = self.hints[k]
+        if not np.all(np.isfinite(hint)):
+            return False
+        blob = self._free_blob(imgs[k // N_MARKERS], k, _box(hint, HINT_SEARCH), 1, near=hint)
+        if blob is not None:
+            self._require().reseed([k], blob[0][None], max(2.0, blob[1]))
+        elif not self._claimed(k, hint, 0.0):
+            self._require().reseed([k], hint[None], HINT_SPREAD)
+        else:
+            return False
+        return True
+
+    def _search(self, imgs: list[Image], k: int) -> bool:
+        """Reseed lost filter ``k`` on a free blob of its colour round its last position, else
+        (every :data:`WIDE_EVERY` frames) in the whole image; whether one was found. Without
+        one it is parked at its last position. Lost for over :data:`PATIENT_AFTER` frames, it
+        searches every other frame."""
+        if self.lost_for[k] > PATIENT_AFTER and (self.frame + k) % 2:
+            return False
+        bank = self._require()
+        img = imgs[k // N_MARKERS]
+        blob = None
+        if np.all(np.isfinite(self.last[k])):
+            blob = self._free_blob(img, k, _box(self.last[k], NEAR_SEARCH), 1)
+            if blob is None:
+                blob = self._shaded_blob(img, k, _box(self.last[k], NEAR_SEARCH))
+        if blob is None and (self.frame + k) % WIDE_EVERY == 0:
+            blob = self._free_blob(img, k, None, WIDE_STEP)
+        if blob is not None:
+            bank.reseed([k], blob[0][None], max(2.0, blob[1]))
+            return True
+        if np.all(np.isfinite(self.last[k])):
+            bank.reseed([k], self.last[k][None], SEED_RADIUS)  # park at the last position
+        return False
+
+    def _measure(self, imgs: list[Image], ks: list[np.intp], good: npt.NDArray[np.intp]) -> npt.NDArray[np.intp]:
+        """Weigh reseeded filters ``ks`` (ascending) on this frame; those with ``min_good`` good
+        particles are live again, with an estimate. Returns the updated good counts."""
+        if not ks:
+            return good
+        kk = np.array(ks)
+        d2 = self._sq_distance(imgs, kk)
+        good = good.copy()
+        good[kk] = np.count_nonzero(d2 < np.float32(self.good_distance**2), axis=1)
+        self._weigh(kk, d2)
+        self.lost[kk] = good[kk] < self.min_good
+        self.points[kk] = np.where(self.lost[kk, None], np.nan, self._require().estimate()[kk])
         return good
 
     def _fix_duplicates(self, good: npt.NDArray[np.intp]) -> None:
@@ -740,9 +758,11 @@ class Tracker:
     def hint(self, expected: FloatArray) -> None:
         """Where the other cameras expect each marker (e.g. its 3D position projected).
 
-        A lost filter with a hint is reseeded round it (:data:`HINT_SPREAD`)
-        and measured, unless a live filter of its colour sits there; without
-        one it searches blobs round its last position and in the whole image.
+        A lost filter with a hint is reseeded on the free blob of its colour
+        nearest to it, else round it (:data:`HINT_SPREAD`) unless a live filter
+        of its colour sits there, and measured; one that this does not bring
+        back, or that has no hint, searches blobs round its last position and
+        in the whole image in the same frame.
 
         Args:
             expected : (c, 6, 2) float pixel positions, nan = no hint.

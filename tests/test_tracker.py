@@ -319,22 +319,23 @@ def test_a_lost_filter_comes_back_where_the_hint_puts_it() -> None:
 
 
 def test_a_hint_that_finds_nothing_gives_way_to_a_search() -> None:
-    """The other views keep pointing at an empty spot: the filter still finds its disc itself."""
+    """The other views keep pointing at an empty spot: the filter still finds its disc itself, in
+    the first frame it is back (the search follows the failed hint in the same frame)."""
     scene = Scene(5)
     tracker = Tracker(COLOURS, n_cameras=2, seed=5)
     tracker.start(scene.frame(0))
-    for i in range(1, 8):
+    for i in range(1, 5):  # lost, but not long enough to search every other frame only
         tracker.update(scene.frame(i, hide=(5,)))
     wrong = np.full((2, 6, 2), np.nan)
     wrong[:, 5] = (40.0, 40.0)  # nothing there
     back = None
-    for i in range(8, 20):
+    for i in range(5, 20):
         tracker.hint(wrong)
         state = tracker.update(scene.frame(i))
         if not state.lost[:, 5].any() and errors(state.points, i)[:, 5].max() < 3.0:
             back = i
             break
-    assert back is not None and back <= 12, back
+    assert back == 5, back
 
 
 def test_a_long_lost_filter_takes_its_own_disc_even_nearer_its_twin() -> None:
