@@ -402,22 +402,25 @@ class Tracker:
         Args:
             d2 : (K, N) float32, every particle's squared eq. 2 distance.
         """
+        a, b = self._twins
+        if a.size == 0:
+            return
         bank = self._require()
-        far = np.float32((2.0 * self.good_distance) ** 2)
+        mine, twin = np.concatenate([a, b]), np.concatenate([b, a])  # every filter against its twin
+        da, db = self._depth[a], self._depth[b]
+        behind = np.concatenate([da > db / (1.0 - FRONT_MARGIN), db > da / (1.0 - FRONT_MARGIN)])  # nan: False
         radius = np.sqrt(self._tpose_area / np.pi)
-        for ka, kb in zip(*self._twins):
-            back = self._behind(ka, kb)
-            for mine, twin in ((ka, kb), (kb, ka)):
-                reach = EXCLUDE * radius[twin]
-                if self.lost[twin] or not np.isfinite(reach):
-                    continue
-                going = (self.last[twin] + bank.state[twin, :, 2:].mean(axis=0)).astype(np.float32)
-                apart = np.hypot(*(self.last[mine] - going)) > radius[mine] + radius[twin]  # nan: False
-                if mine != back and not apart:
-                    continue
-                off = bank.state[mine, :, :2] - going
-                inside = np.einsum("ij,ij->i", off, off) < np.float32(reach**2)
-                d2[mine, inside] = np.maximum(d2[mine, inside], far)
+        going = (self.last[twin] + bank.state[twin, :, 2:].mean(axis=1)).astype(np.float32)
+        with np.errstate(invalid="ignore"):
+            apart = np.hypot(*(self.last[mine] - going).T) > radius[mine] + radius[twin]  # nan: False
+        use = np.flatnonzero(~self.lost[twin] & np.isfinite(radius[twin]) & (behind | apart))
+        if use.size == 0:
+            return
+        ks, reach = mine[use], EXCLUDE * radius[twin[use]]
+        off = bank.state[ks, :, :2] - going[use, None, :]
+        inside = np.einsum("knj,knj->kn", off, off) < (reach**2).astype(np.float32)[:, None]
+        rows = d2[ks]
+        d2[ks] = np.where(inside, np.maximum(rows, np.float32((2.0 * self.good_distance) ** 2)), rows)
 
     def _refine(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> None:
         """Move every live estimate to its blob's centre (:mod:`armcap.refine`).
