@@ -12,25 +12,29 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
    weights, eq. 5 estimate, systematic resampling;
 4. recovery (sec. 3.3): a filter with fewer than ``min_good`` particles of
    high unnormalised likelihood (eq. 2 distance below ``good_distance``)
-   is lost: it reports nan and confidence 0, and each frame blobs of its
-   colour are searched, nearest first (but a filter that the other camera
-   tells where to look, :meth:`Tracker.hint`, is reseeded there and
-   measured): round its last position every
-   frame (every other frame once it has been lost for a while), the whole
-   image every third frame; each search is made once a frame per camera
-   and colour. A blob that another filter of the same colour
-   sits on, or that is nearer to another such filter's position than to
-   this filter's last position, is skipped; on a
-   free blob the filter is reseeded and measured again. Where recovery's
-   colours find nothing near its last position, a blob of the refining
-   colours (:meth:`armcap.refine.BlobRefiner.blobs`: hue and saturation,
-   shading kept) that shows a quarter of the marker and that no other live
-   filter, of any colour, sits on is taken: a band seen from below, its
-   shaded side, or half of it in front of a cushion of its colour. Two live filters
-   of one colour on one spot: the one whose last position was farther
-   from it is lost, unless their bands touch (one blob over twice a
-   marker's T-pose area), when each takes its own side of the blob
-   (:meth:`armcap.refine.BlobRefiner.split`).
+   is lost: it reports nan and confidence 0. A lost filter that the other
+   camera tells where to look (:meth:`Tracker.hint`) is reseeded there and
+   measured; one that this does not bring back, or that has no hint,
+   searches blobs of its colour in the same frame, nearest first: round its
+   last position every frame (every other frame once it has been lost for a
+   while), the whole image every third frame; each search is made once a
+   frame per camera and colour. A blob that another filter of the same
+   colour sits on, or that is nearer to another such filter's position than
+   to this filter's last position, is skipped; on a free blob the filter is
+   reseeded and measured again. Where recovery's colours find nothing near
+   its last position, a blob of the refining colours
+   (:meth:`armcap.refine.BlobRefiner.blobs`: hue and saturation, shading
+   kept) that shows a quarter of the marker and that no other live filter,
+   of any colour, sits on is taken: a band seen from below, its shaded
+   side, or half of it in front of a cushion of its colour.
+
+A filter's particles on its same-coloured twin's band count as off its
+colour while the two are apart, or while the twin is nearer the camera
+(:meth:`Tracker.depth`). Two live filters of one colour on one spot: the
+one behind the other is lost, else the one whose last position was farther
+from it, unless their bands touch (one blob over twice a marker's T-pose
+area), when each takes its own side of the blob
+(:meth:`armcap.refine.BlobRefiner.split`).
 
 Each live estimate then moves to the centre of its blob (:mod:`armcap.refine`).
 A cloud whose estimate refines more than its marker's T-pose radius away
