@@ -90,6 +90,11 @@ class ParticleBank:
         return self._soa[:2]
 
     @property
+    def velocity(self) -> F32:
+        """``(2, K, N) float32`` view: particle vx and vy, each contiguous."""
+        return self._soa[2:]
+
+    @property
     def positions(self) -> F32:
         """``(K, N, 2) float32`` view of the particle positions."""
         return self.state[..., :2]

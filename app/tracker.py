@@ -414,15 +414,15 @@ class Tracker:
         da, db = self._depth[a], self._depth[b]
         behind = np.concatenate([da > db / (1.0 - FRONT_MARGIN), db > da / (1.0 - FRONT_MARGIN)])  # nan: False
         radius = np.sqrt(self._tpose_area / np.pi)
-        going = (self.last[twin] + bank.state[twin, :, 2:].mean(axis=1)).astype(np.float32)
+        going = (self.last[twin] + bank.velocity[:, twin].mean(axis=2).T).astype(np.float32)
         with np.errstate(invalid="ignore"):
             apart = np.hypot(*(self.last[mine] - going).T) > radius[mine] + radius[twin]  # nan: False
         use = np.flatnonzero(~self.lost[twin] & np.isfinite(radius[twin]) & (behind | apart))
         if use.size == 0:
             return
         ks, reach = mine[use], EXCLUDE * radius[twin[use]]
-        off = bank.state[ks, :, :2] - going[use, None, :]
-        inside = np.einsum("knj,knj->kn", off, off) < (reach**2).astype(np.float32)[:, None]
+        off = bank.xy[:, ks] - going[use].T[:, :, None]  # (2, k, N)
+        inside = np.einsum("jkn,jkn->kn", off, off) < (reach**2).astype(np.float32)[:, None]
         rows = d2[ks]
         d2[ks] = np.where(inside, np.maximum(rows, np.float32((2.0 * self.good_distance) ** 2)), rows)
 
