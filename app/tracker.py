@@ -411,8 +411,7 @@ class Tracker:
             return
         bank = self._require()
         mine, twin = np.concatenate([a, b]), np.concatenate([b, a])  # every filter against its twin
-        da, db = self._depth[a], self._depth[b]
-        behind = np.concatenate([da > db / (1.0 - FRONT_MARGIN), db > da / (1.0 - FRONT_MARGIN)])  # nan: False
+        behind = self._farther(mine, twin)
         radius = np.sqrt(self._tpose_area / np.pi)
         going = (self.last[twin] + bank.velocity[:, twin].mean(axis=2).T).astype(np.float32)
         with np.errstate(invalid="ignore"):
@@ -689,12 +688,16 @@ class Tracker:
             return None
         return centres[own]
 
+    def _farther(self, ka: npt.ArrayLike, kb: npt.ArrayLike) -> BoolArray:
+        """Whether filter ``ka``'s marker is behind filter ``kb``'s in their camera (:meth:`depth`;
+        elementwise; False where either depth is unknown)."""
+        return self._depth[ka] > self._depth[kb] / (1.0 - FRONT_MARGIN)  # nan: False
+
     def _behind(self, ka: int, kb: int) -> int:
         """Which of two filters' markers is behind the other in their camera (:meth:`depth`), -1 if not known."""
-        da, db = self._depth[[ka, kb]]
-        if da > db / (1.0 - FRONT_MARGIN):  # nan: False
+        if self._farther(ka, kb):
             return int(ka)
-        if db > da / (1.0 - FRONT_MARGIN):
+        if self._farther(kb, ka):
             return int(kb)
         return -1
 
