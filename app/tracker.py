@@ -299,6 +299,11 @@ class Tracker:
             self._light_models(gains.copy())
 
     @property
+    def _tpose_radius(self) -> FloatArray:
+        """``(K,) float``, the radius of a disc of each marker's T-pose blob area, px (nan: none)."""
+        return np.sqrt(self._tpose_area / np.pi)
+
+    @property
     def particles(self) -> FloatArray:
         """``(c, 6, N, 2) float32`` view of the particle positions, for drawing."""
         bank = self._require()
@@ -412,7 +417,7 @@ class Tracker:
         bank = self._require()
         mine, twin = np.concatenate([a, b]), np.concatenate([b, a])  # every filter against its twin
         behind = self._farther(mine, twin)
-        radius = np.sqrt(self._tpose_area / np.pi)
+        radius = self._tpose_radius
         going = (self.last[twin] + bank.velocity[:, twin].mean(axis=2).T).astype(np.float32)
         with np.errstate(invalid="ignore"):
             apart = np.hypot(*(self.last[mine] - going).T) > radius[mine] + radius[twin]  # nan: False
@@ -503,7 +508,7 @@ class Tracker:
         # colour: that cloud is brought back over the blob, at rest.
         with np.errstate(invalid="ignore"):
             off = ~self.lost & ~self._touching & (area > 0)
-            off &= np.hypot(*(self.points - before).T) > np.sqrt(self._tpose_area / np.pi)
+            off &= np.hypot(*(self.points - before).T) > self._tpose_radius
         moved = self._touching | off
         bank.state[moved, :, :2] += (self.points[moved] - before[moved]).astype(np.float32)[:, None, :]
         bank.state[off, :, 2:] = 0.0  # what carried it off
@@ -609,11 +614,12 @@ class Tracker:
         hint = self.hints[k]
         if not np.all(np.isfinite(hint)):
             return False
+        bank = self._require()
         blob = self._free_blob(imgs[k // N_MARKERS], k, _box(hint, HINT_SEARCH), 1, near=hint)
         if blob is not None:
-            self._require().reseed([k], blob[0][None], max(2.0, blob[1]))
+            bank.reseed([k], blob[0][None], max(2.0, blob[1]))
         elif not self._claimed(k, hint, 0.0):
-            self._require().reseed([k], hint[None], HINT_SPREAD)
+            bank.reseed([k], hint[None], HINT_SPREAD)
         else:
             return False
         return True
