@@ -71,6 +71,7 @@ class StaticClutter:
         self.boxes: list[list[tuple[int, int, int, int]]] = [[] for _ in self._tpose]
         self._masks: list[list[npt.NDArray[np.uint8]]] = [[] for _ in self._tpose]  # 255 on the clutter
         self._reference: list[list[Image]] = [[] for _ in self._tpose]
+        self._greys: list[list[Image]] = [[] for _ in self._tpose]  # GREY, the size of each box
         for c in range(len(self._tpose)):
             self._find(c, self._found_at[c])
 
@@ -129,33 +130,39 @@ class StaticClutter:
             masks.append(blob)
             refs.append(img[y0:y1, x0:x1].copy())
         self.boxes[camera], self._masks[camera], self._reference[camera] = boxes, masks, refs
+        self._greys[camera] = [np.full_like(ref, GREY_PIXEL) for ref in refs]
 
-    def remove(self, images: Sequence[Image], gains: FloatArray | None = None) -> list[Image]:
+    def remove(self, images: Sequence[Image], gains: FloatArray | None = None,
+               in_place: bool = False) -> list[Image]:
         """Grey out the clutter that still looks as it did in the T-pose.
 
         Args:
             images: one ``(h, w, 3) uint8`` BGR image per camera.
             gains : (c, 3) float, each camera's light against the T-pose
                 (:class:`armcap.lighting.LightingGain`), or None (1).
+            in_place: grey the clutter in ``images`` themselves (frames the
+                caller has no further use for: a whole-frame copy is most of
+                the cost).
 
         Returns:
-            the images; a camera's with clutter is a copy, kept and reused
-            from call to call (valid until the next call).
+            the images; without ``in_place``, a camera's with clutter is a
+            copy, kept and reused from call to call (valid until the next call).
         """
         out = []
         for c, img in enumerate(images):
-            if not self.boxes[c]:
+            if not self.boxes[c] or in_place:
                 out.append(img)
-                continue
-            buf = self._buffers.get(c)
-            if buf is None or buf.shape != img.shape:
-                buf = self._buffers[c] = np.empty_like(img)
-            np.copyto(buf, img)  # into a kept buffer: the caller's frame stays as it was
+            else:
+                buf = self._buffers.get(c)
+                if buf is None or buf.shape != img.shape:
+                    buf = self._buffers[c] = np.empty_like(img)
+                np.copyto(buf, img)  # into a kept buffer: the caller's frame stays as it was
+                out.append(buf)
             g = None if gains is None or np.all(gains[c] == 1.0) else np.asarray(gains[c], dtype=np.float64)
-            for (x0, y0, x1, y1), mask, ref in zip(self.boxes[c], self._masks[c], self._reference[c]):
-                sub = buf[y0:y1, x0:x1]
+            for (x0, y0, x1, y1), mask, ref, grey in zip(self.boxes[c], self._masks[c], self._reference[c],
+                                                         self._greys[c]):
+                sub = out[c][y0:y1, x0:x1]
                 now_ref = ref if g is None else cv2.multiply(ref, tuple(g) + (0.0,))
                 still = cv2.inRange(cv2.absdiff(sub, now_ref), _ZERO, _TOLERANCE)  # every channel within
-                np.copyto(sub, GREY_PIXEL, where=(cv2.bitwise_and(still, mask) > 0)[..., None])
-            out.append(buf)
+                cv2.copyTo(grey, cv2.bitwise_and(still, mask), sub)
         return out

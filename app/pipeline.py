@@ -167,7 +167,7 @@ class Pipeline:
             self.smoother.reset()
         self._last_time = -np.inf
 
-    def track(self, images: Sequence[Image]) -> TrackState:
+    def track(self, images: Sequence[Image], in_place: bool = False) -> TrackState:
         """Track and triangulate one frame pair (secs. 3.2-3.3, 4.2).
 
         The views are checked against each other: same-coloured markers
@@ -185,10 +185,13 @@ class Pipeline:
         the tracker how far each marker is from each camera
         (:meth:`Tracker.depth`: which of two same-coloured markers hides the
         other).
+
+        ``in_place``: the caller has no further use for the images
+        (:meth:`Tracker.update`).
         """
         clock = time.perf_counter
         t0 = clock()
-        state = self.tracker.update(images)
+        state = self.tracker.update(images, in_place)
         self.timer.add("track", clock() - t0)
         t1 = clock()
         self._triangulate(state)
@@ -419,7 +422,7 @@ def run_source(
     for index, frames in enumerate(timed_frames(source, timer)):
         if index == 0:
             pipeline.start(frames)
-        pending.append(pipeline.track(frames))
+        pending.append(pipeline.track(frames, in_place=True))  # each frame is read once
         if len(pending) >= chunk:
             flush()
     flush()

@@ -343,12 +343,15 @@ class Tracker:
 
     # -- per frame ------------------------------------------------------------
 
-    def update(self, images: Sequence[Image]) -> TrackState:
+    def update(self, images: Sequence[Image], in_place: bool = False) -> TrackState:
         """Track one frame (secs. 3.2-3.3).
 
         Args:
             images: one ``(h, w, 3) uint8`` BGR image per camera, the sizes
                 of the start images.
+            in_place: the caller has no further use for the images: the
+                clutter is greyed in them, not in a copy
+                (:meth:`armcap.clutter.StaticClutter.remove`).
 
         Returns:
             The frame's :class:`TrackState`.
@@ -363,7 +366,7 @@ class Tracker:
         self._blob_cache.clear()
         if self.follow_light and self.frame % LIGHT_EVERY == 0:
             self._follow_light(imgs)
-        imgs = self._images = self.clutter.remove(imgs, self._lit_by)
+        imgs = self._images = self.clutter.remove(imgs, self._lit_by, in_place)
         bank.predict()
         d2 = self._sq_distance(imgs, None)
         self._exclude(d2)

@@ -39,6 +39,21 @@ def test_clutter_is_found_beside_the_markers_and_greyed_out() -> None:
     np.testing.assert_array_equal(clean[0][y, x], frame[0][y, x])
 
 
+def test_the_callers_frame_is_greyed_only_when_it_is_given_up() -> None:
+    scene = Scene()
+    frame = [_with_cushion(img) for img in scene.frame(0)]
+    clutter = StaticClutter(ColourModel(COLOURS), frame, np.stack([truth(0, 0), truth(0, 1)]))
+    kept = [img.copy() for img in frame]
+    copied = [img.copy() for img in clutter.remove(frame)]
+    for img, was in zip(frame, kept):
+        np.testing.assert_array_equal(img, was)
+    given = clutter.remove(frame, in_place=True)
+    assert all(a is b for a, b in zip(given, frame))
+    assert tuple(frame[0][CUSHION[1], CUSHION[0]]) == GREY
+    for img, same in zip(frame, copied):
+        np.testing.assert_array_equal(img, same)
+
+
 def test_a_disc_passing_in_front_of_the_clutter_is_still_there() -> None:
     scene = Scene()
     frame = [_with_cushion(img) for img in scene.frame(0)]
