@@ -150,19 +150,21 @@ class StaticClutter:
         """
         out = []
         for c, img in enumerate(images):
-            if not self.boxes[c] or in_place:
+            if not self.boxes[c]:
                 out.append(img)
-            else:
+                continue
+            if not in_place:
                 buf = self._buffers.get(c)
                 if buf is None or buf.shape != img.shape:
                     buf = self._buffers[c] = np.empty_like(img)
                 np.copyto(buf, img)  # into a kept buffer: the caller's frame stays as it was
-                out.append(buf)
+                img = buf
             g = None if gains is None or np.all(gains[c] == 1.0) else np.asarray(gains[c], dtype=np.float64)
             for (x0, y0, x1, y1), mask, ref, grey in zip(self.boxes[c], self._masks[c], self._reference[c],
                                                          self._greys[c]):
-                sub = out[c][y0:y1, x0:x1]
+                sub = img[y0:y1, x0:x1]
                 now_ref = ref if g is None else cv2.multiply(ref, tuple(g) + (0.0,))
                 still = cv2.inRange(cv2.absdiff(sub, now_ref), _ZERO, _TOLERANCE)  # every channel within
                 cv2.copyTo(grey, cv2.bitwise_and(still, mask), sub)
+            out.append(img)
         return out
