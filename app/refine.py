@@ -37,7 +37,8 @@ and circling every pixel, a call on the `slow` scenario went from 0.71 to
 0.44 ms (timed ad hoc over 400 calls captured from `armcap process`).
 
 Two same-coloured bands that touch in the image make one blob, whose
-centre is neither's: :meth:`BlobRefiner.split` gives each its own side.
+centre is neither's: :meth:`BlobRefiner.split` gives each its own side, and
+:meth:`BlobRefiner.beside` finds what shows of one band behind the other.
 """
 
 from __future__ import annotations
@@ -293,6 +294,40 @@ class BlobRefiner:
         return mask_blobs(self._mask(cv2.cvtColor(image[y0:y1, x0:x1], cv2.COLOR_BGR2HSV), marker), (x0, y0),
                           min_area=MIN_AREA)
 
+    def _anchored(self, image: Image, anchors: FloatArray,
+                  marker: int) -> tuple[npt.NDArray[np.int32], list[int], tuple[int, int]] | None:
+        """The blobs of ``marker``'s colour in a window round two anchors, and the one under each.
+
+        Returns:
+            the window's labels (every ``step``-th pixel), the label of each anchor's blob (the
+            one under it, else the nearest sizeable one) and the window's origin; None when the
+            colour is not usable or the window holds no sizeable blob.
+        """
+        if not (self.usable[marker] and np.isfinite(anchors).all()):
+            return None
+        h, w = image.shape[:2]
+        step = self.step
+        mid = anchors.mean(axis=0)
+        half = self.window + int(np.ceil(np.abs(anchors[0] - anchors[1]).max() / 2))
+        x0, y0 = int(max(mid[0] - half, 0)), int(max(mid[1] - half, 0))
+        x1, y1 = int(min(mid[0] + half, w)), int(min(mid[1] + half, h))
+        tile = image[y0:y1:step, x0:x1:step]
+        if tile.size == 0:
+            return None
+        mask = self._mask(cv2.cvtColor(tile, cv2.COLOR_BGR2HSV), marker)
+        n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
+        if n < 2 or big.size == 0:
+            return None
+        own = []
+        for x, y in (anchors - (x0, y0) - 0.5) / step:  # anchors in tile pixels
+            col, row = int(np.clip(x, 0, tile.shape[1] - 1)), int(np.clip(y, 0, tile.shape[0] - 1))
+            label = labels[row, col]
+            if label == 0 or stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
+                label = big[int(np.argmin(np.hypot(*(cents[big] - (x, y)).T)))]
+            own.append(int(label))
+        return labels, own, (x0, y0)
+
     def split(self, image: Image, anchors: npt.ArrayLike, marker: int) -> tuple[FloatArray, FloatArray] | None:
         """The two sides of one blob that two same-coloured markers share.
 
@@ -314,37 +349,14 @@ class BlobRefiner:
         """
         a = np.asarray(anchors, dtype=np.float64)
         check_shape(a, (2, 2), "anchors")
-        if not (self.usable[marker] and np.isfinite(a).all()):
+        found = self._anchored(image, a, marker)
+        if found is None or found[1][0] != found[1][1]:
             return None
-        h, w = image.shape[:2]
+        labels, own, (x0, y0) = found
         step = self.step
-        mid = a.mean(axis=0)
-        half = self.window + int(np.ceil(np.abs(a[0] - a[1]).max() / 2))
-        x0, y0 = int(max(mid[0] - half, 0)), int(max(mid[1] - half, 0))
-        x1, y1 = int(min(mid[0] + half, w)), int(min(mid[1] + half, h))
-        tile = image[y0:y1:step, x0:x1:step]
-        if tile.size == 0:
-            return None
-        mask = self._mask(cv2.cvtColor(tile, cv2.COLOR_BGR2HSV), marker)
-        n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        if n < 2:
-            return None
-        local = (a - (x0, y0) - 0.5) / step  # anchors in tile pixels
-        big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
-        if big.size == 0:
-            return None
-        # Each anchor's blob: the one under it, else the nearest sizeable one.
-        own = []
-        for x, y in local:
-            col, row = int(np.clip(x, 0, tile.shape[1] - 1)), int(np.clip(y, 0, tile.shape[0] - 1))
-            label = labels[row, col]
-            if label == 0 or stats[label, cv2.CC_STAT_AREA] < MIN_AREA:
-                label = big[int(np.argmin(np.hypot(*(cents[big] - (x, y)).T)))]
-            own.append(label)
-        if own[0] != own[1]:
-            return None
         ys, xs = np.nonzero(labels == own[0])
         pix = np.stack([xs, ys], axis=1).astype(np.float64)
+        local = (a - (x0, y0) - 0.5) / step
         nearer = np.linalg.norm(pix - local[0], axis=1) <= np.linalg.norm(pix - local[1], axis=1)
         out, area = np.empty((2, 2)), np.empty(2)
         for i, side in enumerate((nearer, ~nearer)):
@@ -353,3 +365,37 @@ class BlobRefiner:
             out[i] = pix[side].mean(axis=0) * step + 0.5 + (x0, y0)
             area[i] = side.sum() * step * step
         return out, area
+
+    def beside(self, image: Image, front: npt.ArrayLike, radius: float, back: npt.ArrayLike,
+               marker: int) -> tuple[FloatArray, float] | None:
+        """What shows of a band behind a same-coloured one: the blob under it less the front band's disc.
+
+        Args:
+            image: the ``(h, w, 3) uint8`` BGR frame.
+            front : (2,) float, the front band's centre (corner-origin pixels).
+            radius: the front band's radius, px.
+            back : (2,) float, the estimate of the band behind.
+            marker: the marker whose colour they share.
+
+        Returns:
+            the (2,) float centroid and the pixel count of the blob's pixels
+            outside the disc, or None when fewer than :data:`MIN_AREA` are (or
+            the colour is not usable).
+
+        Raises:
+            ValueError: on arrays of the wrong shape.
+        """
+        f, b = np.asarray(front, dtype=np.float64), np.asarray(back, dtype=np.float64)
+        check_shape(f, (2,), "front")
+        check_shape(b, (2,), "back")
+        found = self._anchored(image, np.stack([f, b]), marker)
+        if found is None:
+            return None
+        labels, own, (x0, y0) = found
+        step = self.step
+        ys, xs = np.nonzero(labels == own[1])
+        x, y = xs * step + 0.5 + x0, ys * step + 0.5 + y0  # the pixels' centres
+        outside = np.hypot(x - f[0], y - f[1]) > radius
+        if outside.sum() < MIN_AREA:
+            return None
+        return np.array([x[outside].mean(), y[outside].mean()]), float(outside.sum() * step * step)

@@ -185,6 +185,32 @@ def test_two_touching_same_coloured_bands_are_split_between_their_markers(refine
         refiner.split(img, np.zeros((3, 2)), INDEX["right_shoulder"])
 
 
+def test_what_shows_of_a_band_behind_its_twin_is_the_blob_less_the_front_disc(refiner):
+    """A pink shoulder band (radius 12, centre 140.5) half behind a pink elbow band (radius 14, 152.5)."""
+    img = np.full((240, 320, 3), 70, np.uint8)
+    pink = COLOURS["right_shoulder"][::-1]
+    cv2.circle(img, (140, 120), 12, pink, -1)
+    cv2.circle(img, (152, 120), 14, pink, -1)
+    front = np.array([152.5, 120.5])
+    shows = refiner.beside(img, front, 14.0, [142.0, 121.0], INDEX["right_shoulder"])
+    assert shows is not None
+    centre, pixels = shows
+    mask = np.zeros(img.shape[:2], np.uint8)
+    cv2.circle(mask, (140, 120), 12, 255, -1)
+    ys, xs = np.nonzero(mask)
+    left = np.hypot(xs + 0.5 - front[0], ys + 0.5 - front[1]) > 14.0  # the shoulder's pixels outside the disc
+    assert pixels == left.sum()
+    np.testing.assert_allclose(centre, [xs[left].mean() + 0.5, ys[left].mean() + 0.5], atol=1e-9)
+    assert centre[0] < 140.5 - 3.0  # the part that shows, off the shoulder's centre, away from the elbow
+    # Covered by a nearer, larger elbow band: nothing shows.
+    img[:] = 70
+    cv2.circle(img, (140, 120), 12, pink, -1)
+    cv2.circle(img, (142, 120), 17, pink, -1)
+    assert refiner.beside(img, [142.5, 120.5], 17.5, [140.0, 121.0], INDEX["right_shoulder"]) is None
+    with pytest.raises(ValueError, match="front"):
+        refiner.beside(img, [1.0, 2.0, 3.0], 14.0, [142.0, 121.0], INDEX["right_shoulder"])
+
+
 def test_blobs_in_a_region_keep_shaded_sides(refiner):
     img = np.full((200, 240, 3), 70, np.uint8)
     shaded_disc(img, (100.0, 100.0), 14, COLOURS["left_elbow"], dark=0.4)
