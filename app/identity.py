@@ -29,6 +29,7 @@ import numpy.typing as npt
 
 from .calibration.triangulate import depth_all, project_all, triangulate
 from .chains import NOMINAL, SEGMENTS, misfit, on_sphere, rays
+from .markers import MARKERS
 from .types import FloatArray, check_shape
 
 #: Correspondences whose epipolar distance is below this agree, px.
@@ -391,6 +392,35 @@ def placed_on_slivers(placed: npt.ArrayLike, points: FloatArray, shown: FloatArr
     with np.errstate(invalid="ignore"):
         sliver = np.isfinite(points[..., 0]) & (shown < SLIVER)  # nan compares False
     return placed & sliver.any(axis=0)
+
+
+#: A shoulder is put at least this fraction of the depth behind a same-coloured marker of the other arm.
+SHOULDER_BEHIND = 0.05
+
+
+def shoulders_behind(depth: FloatArray, pairs: Sequence[tuple[int, int]]) -> FloatArray:
+    """Each camera's marker depths, with a shoulder behind the same-coloured marker of the other arm.
+
+    A shoulder band sits on the torso, and the other arm's elbow or hand can
+    only line up with it in a camera by reaching across in front of it.
+    Their triangulated depths can say otherwise: the blob the two share pulls
+    both estimates, and with them both depths, toward each other.
+
+    Args:
+        depth : (c, 6) float, each marker's depth in each camera (nan = unknown).
+        pairs: marker index pairs that share a colour.
+
+    Returns:
+        (c, 6) float, a copy in which each such shoulder is at least
+        :data:`SHOULDER_BEHIND` farther than its twin.
+    """
+    out = np.array(depth, dtype=np.float64)
+    check_shape(out, (None, 6), "depth")
+    for i, j in pairs:
+        for s, o in ((i, j), (j, i)):
+            if MARKERS[s].endswith("_shoulder") and MARKERS[o].split("_")[0] != MARKERS[s].split("_")[0]:
+                out[:, s] = np.fmax(out[:, s], out[:, o] * (1.0 + SHOULDER_BEHIND))  # nan twin: as it was
+    return out
 
 
 #: Two same-coloured markers triangulated closer than this (body units, about 8 cm)

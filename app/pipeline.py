@@ -21,7 +21,7 @@ from .chains import SegmentLengths, implausible, place_single_view
 from .errors import ArmcapError
 from .fit import fit_chains, view_confidence
 from .identity import (crowded_twins, find_swaps, fundamental, locate, nearer_twins, placed_on_slivers,
-                       wrong_views)
+                       shoulders_behind, wrong_views)
 from .markers import MARKERS, RGB
 from .hold import BACK, EASE, HOLD, PoseHold
 from .hold import REST_POSE as _ARM_REST
@@ -170,7 +170,9 @@ class Pipeline:
     def track(self, images: Sequence[Image], in_place: bool = False) -> TrackState:
         """Track and triangulate one frame pair (secs. 3.2-3.3, 4.2).
 
-        The views are checked against each other: same-coloured markers
+        A view that is what shows of a band behind its same-coloured twin
+        (:attr:`TrackState.behind`) is reported but not triangulated. The
+        views are checked against each other: same-coloured markers
         swapped in one camera are put back (:func:`find_swaps`), a view that
         does not meet the other in 3D is dropped (:func:`wrong_views`), as is
         the worse view (or both) of a marker whose position breaks its segment
@@ -184,7 +186,7 @@ class Pipeline:
         position puts its marker in its camera (:meth:`Tracker.hint`), and
         the tracker how far each marker is from each camera
         (:meth:`Tracker.depth`: which of two same-coloured markers hides the
-        other).
+        other; a shoulder is behind the other arm's, :func:`shoulders_behind`).
 
         ``in_place``: the caller has no further use for the images
         (:meth:`Tracker.update`).
@@ -202,6 +204,8 @@ class Pipeline:
     def _triangulate(self, state: TrackState) -> None:
         """Fill ``state.position`` and ``state.error``, fixing the views first."""
         points = self.calibration.undistort(state.points)  # pinhole pixels, what self.params project to
+        if state.behind is not None:  # what shows beside a twin in front: reported, not triangulated
+            points = np.where(state.behind[..., None], np.nan, points)
         x, err, _ = triangulate(self.params, points)
         if len(self.params) != 2:
             state.position, state.error, state.pinhole = x, err, points
@@ -247,7 +251,7 @@ class Pipeline:
         for m in np.flatnonzero(state.lost.all(axis=0)):
             expected[:, m] = self._locate(int(m), x)
         self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
-        self.tracker.depth(depth_all(self.params, x))
+        self.tracker.depth(shoulders_behind(depth_all(self.params, x), self._pairs))
         # A marker placed from a sliver of its band guides the tracker, but is not reported:
         # the bones hold it (:mod:`armcap.hold`).
         rough = placed_on_slivers(placed, points, state.shown)
@@ -256,14 +260,17 @@ class Pipeline:
     def _swap_views(self, state: TrackState, points: FloatArray, camera: int, i: int, j: int) -> None:
         """Markers ``i`` and ``j`` trade places in one camera: its filters, and this frame's views of them."""
         self.tracker.swap(camera, i, j)
-        for arr in (state.points, state.confidence, state.lost, state.shown, points):
-            arr[camera, [i, j]] = arr[camera, [j, i]]
+        for arr in (state.points, state.confidence, state.lost, state.shown, state.behind, points):
+            if arr is not None:
+                arr[camera, [i, j]] = arr[camera, [j, i]]
 
     def _drop_view(self, state: TrackState, points: FloatArray, camera: int, marker: int) -> None:
         """One camera's view of a marker is wrong: its filter is lost, and this frame has no view of it."""
         self.tracker.mark_lost(camera, marker)
         state.points[camera, marker], state.confidence[camera, marker] = np.nan, 0.0
         state.lost[camera, marker], state.shown[camera, marker] = True, np.nan
+        if state.behind is not None:
+            state.behind[camera, marker] = False
         points[camera, marker] = np.nan
 
     def _locate(self, marker: int, position: FloatArray) -> FloatArray:

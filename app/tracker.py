@@ -30,10 +30,14 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
 
 A filter's particles on its same-coloured twin's band count as off its
 colour while the two are apart, or while the twin is nearer the camera
-(:meth:`Tracker.depth`). Two live filters of one colour on one spot: the
-one behind the other is lost, else the one whose last position was farther
-from it, unless their bands touch (one blob over twice a marker's T-pose
-area), when each takes its own side of the blob
+(:meth:`Tracker.depth`; the twin's band a disc of its T-pose radius, scaled
+by its depth then and now). Two live filters of one colour on one spot: the
+one behind the other follows what shows of its band beside the front one's
+(:meth:`armcap.refine.BlobRefiner.beside`), a view reported but not
+triangulated (:attr:`TrackState.behind`), and is lost when too little shows;
+without depths, the one whose last position was farther from the spot is
+lost. Unless their bands touch (one blob over twice a marker's T-pose
+area): then each takes its own side of the blob
 (:meth:`armcap.refine.BlobRefiner.split`).
 
 Each live estimate then moves to the centre of its blob (:mod:`armcap.refine`).
@@ -105,6 +109,10 @@ MERGED_SHOWN = 2.0
 EXCLUDE = 1.0
 #: A marker is in front of its twin when nearer the camera by this fraction of the depth.
 FRONT_MARGIN = 0.02
+#: A band behind its same-coloured twin, on one blob with it, shows when the blob beside the
+#: front band's disc is at least this fraction of its own disc (its T-pose area at its depth
+#: now). Chosen on crossing (0.25 left hidden bands followed beside the front one; 0.45 no better).
+BEHIND_SHOWS = 0.35
 #: One marker's blob spans a circle of radius at most this times the square root of its
 #: T-pose area (a wider one has the room in it: :func:`armcap.refine.blob_centre`). On the
 #: simulator's marker ID buffer, a band's circle reached 0.91 and a glove's 1.05.
@@ -139,6 +147,9 @@ class TrackState:
             marker's in the T-pose (a marker mostly hidden behind an arm
             shows a quarter or less); nan where not measured (lost, or a
             marker the refiner cannot see by hue).
+        behind: ``(c, 6) bool``, views that are what shows of a band behind
+            its same-coloured twin (:meth:`Tracker._refine`): reported, but
+            too biased in depth to triangulate; None: none such.
         position: ``(6, 3) float`` body-frame positions, nan where unknown;
             None until the pipeline triangulates the frame.
         error: ``(6,) float`` their RMS reprojection errors, px (nan where a
@@ -151,6 +162,7 @@ class TrackState:
     confidence: FloatArray
     lost: BoolArray
     shown: FloatArray
+    behind: BoolArray | None = None
     position: FloatArray | None = None
     error: FloatArray | None = None
     pinhole: FloatArray | None = None
@@ -226,6 +238,9 @@ class Tracker:
         self._touching = np.zeros(k, bool)  # split from a same-coloured twin's blob this frame
         self._depth: FloatArray = np.full(k, np.nan)  # each marker's depth in each camera (any scale)
         self._tpose_area: FloatArray = np.full(k, np.nan)
+        self._tpose_depth: FloatArray = np.full(k, np.nan)  # the first depths told after start
+        self.behind: BoolArray = np.zeros(k, bool)  # this frame's views of a band behind its twin
+        self._searched = np.zeros(k, bool)  # brought back by a search this frame
         self.follow_light = bool(follow_light)
         self.light: LightingGain | None = None
         self.clutter: StaticClutter | None = None
@@ -268,6 +283,7 @@ class Tracker:
         self.bank.reseed(np.arange(k), found, SEED_RADIUS)
         self.lost[:] = False
         self._touching[:] = False
+        self._tpose_depth[:] = np.nan
         self.last[:] = found
         self.points[:] = found
         self.confidence[:] = 1.0
@@ -302,6 +318,14 @@ class Tracker:
     def _tpose_radius(self) -> FloatArray:
         """``(K,) float``, the radius of a disc of each marker's T-pose blob area, px (nan: none)."""
         return np.sqrt(self._tpose_area / np.pi)
+
+    @property
+    def _depth_scale(self) -> FloatArray:
+        """``(K,) float``, how much larger each marker looks than in the T-pose, from its depths
+        then and now (:meth:`depth`; 1 where either is unknown)."""
+        with np.errstate(invalid="ignore", divide="ignore"):
+            scale = self._tpose_depth / self._depth
+        return np.where(np.isfinite(scale), scale, 1.0)
 
     @property
     def particles(self) -> FloatArray:
@@ -375,6 +399,7 @@ class Tracker:
         self._weigh(self._all, d2)
         est = bank.estimate()
         self.points[:] = np.where(self.lost[:, None], np.nan, est)
+        self._searched[:] = False
         if self.lost.any():
             good = self._recover(imgs, good)  # updates points of the filters it revives
         live = ~self.lost
@@ -392,6 +417,7 @@ class Tracker:
             confidence=self.confidence.reshape(c, N_MARKERS).copy(),
             lost=self.lost.reshape(c, N_MARKERS).copy(),
             shown=self.shown.reshape(c, N_MARKERS).copy(),
+            behind=self.behind.reshape(c, N_MARKERS).copy(),
         )
 
     def _exclude(self, d2: npt.NDArray[np.float32]) -> None:
@@ -411,6 +437,9 @@ class Tracker:
           would otherwise slide onto the larger band), and is lost when
           nothing does.
 
+        The twin's band is a disc of its T-pose radius, scaled by its depth
+        then and now (nearer the camera, larger).
+
         Args:
             d2 : (K, N) float32, every particle's squared eq. 2 distance.
         """
@@ -427,7 +456,7 @@ class Tracker:
         use = np.flatnonzero(~self.lost[twin] & np.isfinite(radius[twin]) & (behind | apart))
         if use.size == 0:
             return
-        ks, reach = mine[use], EXCLUDE * radius[twin[use]]
+        ks, reach = mine[use], EXCLUDE * radius[twin[use]] * self._depth_scale[twin[use]]
         off = bank.xy[:, ks] - going[use].T[:, :, None]  # (2, k, N)
         inside = np.einsum("jkn,jkn->kn", off, off) < (reach**2).astype(np.float32)[:, None]
         rows = d2[ks]
@@ -446,12 +475,22 @@ class Tracker:
         recovery's stricter colours see two blobs there, one under each
         filter: two bands that a shaded rim joins, each filter takes its
         blob's centre, and neither shows anything the 3D can weigh (``shown``
-        0). The particles follow an estimate that took its own part of a
+        0). But where one of the two markers is behind the other
+        (:meth:`depth`), the one behind sees what shows of its band beside
+        the front one's: the blob less the front band's disc (its T-pose
+        radius at its depth now). While that is at least
+        :data:`BEHIND_SHOWS` of its own disc, and on its side of the front
+        band's centre (not the front band's far rim), it is the estimate, flagged
+        (:attr:`TrackState.behind`: the shared blob's pull leaves the view
+        too biased in depth to triangulate), and the filter is lost when less
+        shows; one that a search has just put there is a newcomer, as above.
+        The particles follow an estimate that took its own part of a
         shared blob, and one that refined more than its marker's T-pose
         radius away (the cloud slid off its band), whose velocities are also
         zeroed.
         """
         before = self.points.copy()
+        self.behind[:] = False
         widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)  # no T-pose blob: no limit
         area = np.zeros(len(self.points))
         usable = np.zeros(len(self.points), bool)
@@ -502,6 +541,18 @@ class Tracker:
                     # Neither view says how much of its marker it shows (the 3D gives them no weight).
                     self._touching[[ka, kb]] = True
                     self.points[[ka, kb]], self.shown[[ka, kb]] = apart, 0.0
+                elif (back := self._behind(ka, kb)) >= 0 and not self._searched[back]:
+                    # One band in front of the other: what shows of the one behind is the blob less
+                    # the front band's disc. Enough of it is reported, not triangulated.
+                    front, scale = ka + kb - back, self._depth_scale
+                    rest = self._refiners[cam].beside(imgs[cam], self.points[front],
+                                                      float(self._tpose_radius[front] * scale[front]),
+                                                      before[back], int(self.marker_of[ka]))
+                    if (rest is not None and rest[1] >= BEHIND_SHOWS * self._tpose_area[back] * scale[back] ** 2
+                            and np.dot(rest[0] - self.points[front], before[back] - self.points[front]) > 0):
+                        self.points[back], self.shown[back], self.behind[back] = rest[0], 0.0, True
+                    else:
+                        self.lost[back], self.points[back] = True, np.nan
                 else:  # one blob, too small for both: it is one marker's
                     k = self._newcomer(ka, kb, good)
                     self.lost[k], self.points[k] = True, np.nan
@@ -606,7 +657,9 @@ class Tracker:
         hinted = [k for k in np.flatnonzero(self.lost) if self._reseed_on_hint(imgs, int(k))]
         good = self._measure(imgs, hinted, good)
         searched = [k for k in np.flatnonzero(self.lost) if self._search(imgs, int(k))]
-        return self._measure(imgs, searched, good)
+        good = self._measure(imgs, searched, good)
+        self._searched[searched] = ~self.lost[searched]
+        return good
 
     def _reseed_on_hint(self, imgs: list[Image], k: int) -> bool:
         """Reseed lost filter ``k`` where the other views put it: on the free blob nearest to
@@ -768,11 +821,15 @@ class Tracker:
     def depth(self, depth: FloatArray) -> None:
         """How far each marker is from each camera (any positive scale per camera), e.g. from
         its 3D position: of two same-coloured markers, which one hides the other (:meth:`_exclude`).
+        The first depths told after :meth:`start` are taken for the T-pose's: a band looks as many
+        times larger as it is nearer than then.
 
         Args:
             depth : (c, 6) float, nan = unknown.
         """
         self._depth[:] = np.asarray(depth, dtype=np.float64).reshape(-1)
+        unset = np.isnan(self._tpose_depth)
+        self._tpose_depth[unset] = self._depth[unset]
 
     def hint(self, expected: FloatArray) -> None:
         """Where the other cameras expect each marker (e.g. its 3D position projected).

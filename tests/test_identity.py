@@ -293,3 +293,21 @@ def test_a_marker_placed_from_a_sliver_alone_is_not_worth_reporting():
     assert placed_on_slivers(placed, points, shown).tolist() == [True, False, False, False, False, False]
     with pytest.raises(ValueError, match="shown"):
         placed_on_slivers(placed, points, shown[:, :5])
+
+
+def test_a_shoulder_is_behind_the_other_arms_marker_of_its_colour():
+    """The pink right shoulder and left elbow, the yellow-green left shoulder and right elbow."""
+    from armcap.identity import SHOULDER_BEHIND, shoulders_behind
+
+    rs, ls, re, le = (INDEX[n] for n in ("right_shoulder", "left_shoulder", "right_elbow", "left_elbow"))
+    depth = np.full((2, 6), 1.0)
+    depth[:, le] = 1.01  # triangulated a little behind the shoulder: the shared blob's pull
+    depth[0, re] = 0.9  # well in front of the left shoulder
+    depth[1, re] = np.nan  # unknown in camera 1
+    out = shoulders_behind(depth, [(re, ls), (rs, le)])
+    np.testing.assert_allclose(out[:, rs], 1.01 * (1.0 + SHOULDER_BEHIND))
+    np.testing.assert_allclose(out[:, ls], [1.0, 1.0])  # already behind; and as it was where its twin is unknown
+    np.testing.assert_allclose(np.delete(out, [rs], axis=1), np.delete(depth, [rs], axis=1))
+    assert np.isnan(out[1, re])
+    # Two markers of one arm sharing a colour are left as the 3D has them.
+    np.testing.assert_allclose(shoulders_behind(depth, [(rs, re)]), depth)

@@ -42,3 +42,22 @@ def test_a_marker_one_camera_lost_long_ago_is_still_placed_from_the_other(stereo
         np.testing.assert_allclose(state.position[3], BODY[3], atol=1e-6, err_msg=f"frame {i}")
         np.testing.assert_allclose(pipeline.tracker.hints[1 * 6 + 3], project_all(stereo_dlt, BODY)[1, 3],
                                    atol=1e-6)
+
+
+def test_a_view_of_a_band_behind_its_twin_is_reported_but_not_triangulated(stereo_dlt: np.ndarray) -> None:
+    """Camera 1's view of the left shoulder is what shows beside the right elbow in front
+    (:attr:`TrackState.behind`), 6 px off its centre: the shoulder is placed from camera 0
+    alone, exactly, and the view stays in the frame's points."""
+    calibration = Calibration([CameraCalibration(p, (640, 480), 0.0, 20) for p in stereo_dlt], now_iso())
+    pipeline = Pipeline(COLOURS, calibration)
+    for i in range(5):
+        pipeline.solve([_state(stereo_dlt)], [i], [i / 30.0])
+    state = _state(stereo_dlt)
+    state.points[1, 3] += (6.0, 0.0)
+    state.shown[1, 3] = 0.0
+    state.behind = np.zeros((2, 6), bool)
+    state.behind[1, 3] = True
+    result = pipeline.solve([state], [5], [5 / 30.0])[0]
+    np.testing.assert_allclose(state.position[3], BODY[3], atol=1e-6)
+    np.testing.assert_allclose(result.image[1, 3], project_all(stereo_dlt, BODY)[1, 3] + (6.0, 0.0))
+    assert np.isnan(state.error[3])  # one view: no reprojection error

@@ -519,7 +519,8 @@ def test_a_band_passing_in_front_of_its_twin_keeps_its_filter() -> None:
     tracker = Tracker(COLOURS, n_cameras=2, seed=8)
     tracker.start(scene.frame(0))
     depth = np.ones((2, 6))
-    depth[:, le] = 0.8
+    tracker.depth(depth)  # the T-pose's
+    depth[:, le] = 0.875  # the elbow comes nearer, and looks larger: radius 16 against 14
     tracker.depth(depth)
     states = _crossing(tracker, scene, 10)
     for state in states[-3:]:
