@@ -29,7 +29,7 @@ import numpy.typing as npt
 
 from .calibration.triangulate import depth_all, project_all, triangulate
 from .chains import NOMINAL, SEGMENTS, misfit, on_sphere, rays
-from .markers import MARKERS
+from .markers import CHAINS
 from .types import FloatArray, check_shape
 
 #: Correspondences whose epipolar distance is below this agree, px.
@@ -418,7 +418,8 @@ def shoulders_behind(depth: FloatArray, pairs: Sequence[tuple[int, int]]) -> Flo
     check_shape(out, (None, 6), "depth")
     for i, j in pairs:
         for s, o in ((i, j), (j, i)):
-            if MARKERS[s].endswith("_shoulder") and MARKERS[o].split("_")[0] != MARKERS[s].split("_")[0]:
+            arm = [n for n, chain in enumerate(CHAINS) if chain[0] == s]  # s a shoulder: its arm
+            if arm and o in CHAINS[1 - arm[0]]:
                 out[:, s] = np.fmax(out[:, s], out[:, o] * (1.0 + SHOULDER_BEHIND))  # nan twin: as it was
     return out
 
