@@ -304,7 +304,10 @@ def wrong_views(
     goes once it is :data:`AGREE_PX` off, not ``reject_px``: a hidden
     marker's filter on a piece of its twin's band, cut in two by a limb in
     front, meets the other view that well where the two markers lie along
-    one epipolar line.
+    one epipolar line. A view whose share is 0 was not measured (the
+    tracker gives that to two same-coloured bands it told apart by colour
+    alone): it is no sliver. In crossing seed 2, the shoulder band beside
+    its twin's, 8 px from its centre, was dropped every other frame as one.
 
     Args:
         params : (2, 11) float, the two cameras' DLTs.
@@ -318,7 +321,7 @@ def wrong_views(
             view goes too, and the other with it when it alone misfits by
             more than :data:`MISFIT` (both views on something else).
         shown : (2, 6) float, how much of its marker each view shows
-            (:attr:`armcap.tracker.TrackState.shown`, nan = unknown), or None.
+            (:attr:`armcap.tracker.TrackState.shown`, nan or 0 = unknown), or None.
 
     Returns:
         (2, 6) bool, the views to drop.
@@ -333,7 +336,7 @@ def wrong_views(
     if shown is not None:
         check_shape(shown, points.shape[:2], "shown")
         with np.errstate(invalid="ignore"):
-            sliver = (shown < SLIVER) & (shown[::-1] >= SLIVER)  # (2, 6): nan compares False
+            sliver = (shown > 0) & (shown < SLIVER) & (shown[::-1] >= SLIVER)  # (2, 6): nan compares False
     with np.errstate(invalid="ignore"):
         off = (error > reject_px) | (sliver.any(axis=0) & (error > AGREE_PX))
     if broken is not None:

@@ -170,6 +170,8 @@ def test_a_sliver_that_disagrees_less_than_the_reject_threshold_still_goes():
     shown[0, re] = 0.5 * SLIVER
     wrong = wrong_views(p, uv, err, body, NOMINAL, shown=shown)
     assert np.flatnonzero(wrong[:, re]).tolist() == [0] and wrong.sum() == 1
+    shown[0, re] = 0.0  # no share measured (its band and its twin's, told apart by colour alone): kept
+    assert not wrong_views(p, uv, err, body, NOMINAL, shown=shown).any()
     uv = project(body)  # a sliver whose views agree stays
     _, err, _ = triangulate(p, uv)
     assert not wrong_views(p, uv, err, body, NOMINAL, shown=shown).any()
