@@ -37,7 +37,8 @@ and circling every pixel, a call on the `slow` scenario went from 0.71 to
 0.44 ms (timed ad hoc over 400 calls captured from `armcap process`).
 
 Two same-coloured bands that touch in the image make one blob, whose
-centre is neither's: :meth:`BlobRefiner.split` gives each its own side, and
+centre is neither's: :meth:`BlobRefiner.shared` tells whether two estimates
+are on one blob, :meth:`BlobRefiner.split` gives each its own side, and
 :meth:`BlobRefiner.beside` finds what shows of one band behind the other.
 """
 
@@ -328,7 +329,25 @@ class BlobRefiner:
             own.append(int(label))
         return labels, own, (x0, y0)
 
-    def split(self, image: Image, anchors: npt.ArrayLike, marker: int) -> tuple[FloatArray, FloatArray] | None:
+    def shared(self, image: Image, points: npt.ArrayLike, marker: int) -> bool:
+        """Whether two points lie on one blob of ``marker``'s colour (each on the one under it, else
+        the nearest sizeable one, as :meth:`split` takes them).
+
+        Args:
+            image: the ``(h, w, 3) uint8`` BGR frame.
+            points : (2, 2) float, corner-origin pixels.
+            marker: the marker whose colour is looked for.
+
+        Raises:
+            ValueError: on arrays of the wrong shape.
+        """
+        p = np.asarray(points, dtype=np.float64)
+        check_shape(p, (2, 2), "points")
+        found = self._anchored(image, p, marker)
+        return found is not None and found[1][0] == found[1][1]
+
+    def split(self, image: Image, anchors: npt.ArrayLike, marker: int,
+              min_area: float = 0.0) -> tuple[FloatArray, FloatArray] | None:
         """The two sides of one blob that two same-coloured markers share.
 
         The blob's pixels go to the nearer anchor (where each marker's filter
@@ -339,10 +358,13 @@ class BlobRefiner:
             image: the ``(h, w, 3) uint8`` BGR frame.
             anchors : (2, 2) float, the two markers' last positions (corner-origin pixels).
             marker: the marker whose colour they share.
+            min_area: the fewest pixels the blob has (one window round both
+                anchors measures it, whichever side of each it lies).
 
         Returns:
             (2, 2) float centroids and (2,) float pixel counts, or None when the
-            anchors do not lie on one blob (or the colour is not usable).
+            anchors do not lie on one blob of ``min_area`` pixels or more (or the
+            colour is not usable).
 
         Raises:
             ValueError: on arrays of the wrong shape.
@@ -355,6 +377,8 @@ class BlobRefiner:
         labels, own, (x0, y0) = found
         step = self.step
         ys, xs = np.nonzero(labels == own[0])
+        if len(xs) * step * step < min_area:
+            return None
         pix = np.stack([xs, ys], axis=1).astype(np.float64)
         local = (a - (x0, y0) - 0.5) / step
         nearer = np.linalg.norm(pix - local[0], axis=1) <= np.linalg.norm(pix - local[1], axis=1)

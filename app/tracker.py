@@ -146,7 +146,8 @@ class TrackState:
         shown: ``(c, 6) float``, the area of each estimate's blob against its
             marker's in the T-pose (a marker mostly hidden behind an arm
             shows a quarter or less); nan where not measured (lost, or a
-            marker the refiner cannot see by hue).
+            marker the refiner cannot see by hue); 0 where its blob is shared
+            with a same-coloured twin's and its share unknown, or where it is on no blob.
         behind: ``(c, 6) bool``, views that are what shows of a band behind
             its same-coloured twin (:meth:`Tracker._refine`): reported, but
             too biased in depth to triangulate; None: none such.
@@ -467,8 +468,10 @@ class Tracker:
 
         Two same-coloured markers whose bands touch make one blob: both
         estimates would move to its centre, which is neither's. On a blob
-        over :data:`MERGED_SHOWN` of a marker's T-pose area each takes its own
-        side of it (:meth:`armcap.refine.BlobRefiner.split`); a smaller one is
+        over :data:`MERGED_SHOWN` of a marker's T-pose area (measured in one
+        window round both: each estimate's own window cuts it where it will)
+        each takes its own side of it (:meth:`armcap.refine.BlobRefiner.split`);
+        a smaller one, under both however far apart they are, is
         one marker's, and of two filters on it the one behind the other, else
         the one that came from farther, is lost (:meth:`_newcomer`): a filter
         whose marker went fast or hidden slides onto its twin's band. Unless
@@ -523,17 +526,19 @@ class Tracker:
             gap = float(np.hypot(*(self.points[ka] - self.points[kb])))
             sides = None
             cam = ka // N_MARKERS
-            if np.fmax(self.shown[ka], self.shown[kb]) >= MERGED_SHOWN and gap < self._refiners[cam].window:
+            if gap < self._refiners[cam].window:
                 anchors = self.last[[ka, kb]]
                 if not (np.isfinite(anchors).all() and np.hypot(*(anchors[0] - anchors[1])) > OCCUPIED_MARGIN):
                     anchors = before[[ka, kb]]
-                sides = self._refiners[cam].split(imgs[cam], anchors, int(self.marker_of[ka]))
+                sides = self._refiners[cam].split(imgs[cam], anchors, int(self.marker_of[ka]),
+                                                  MERGED_SHOWN * np.fmin(self._tpose_area[ka], self._tpose_area[kb]))
             if sides is not None:
                 self._touching[[ka, kb]] = True
                 for k, centre, pixels in zip((ka, kb), *sides):
                     self.points[k] = centre
                     self.shown[k] = pixels / self._tpose_area[k]
-            elif gap < OCCUPIED_MARGIN:
+            elif gap < OCCUPIED_MARGIN or (gap < self._refiners[cam].window and self._refiners[cam].shared(
+                    imgs[cam], self.points[[ka, kb]], int(self.marker_of[ka]))):
                 apart = self._apart(cam, imgs[cam], before[[ka, kb]], int(self.marker_of[ka]))
                 if apart is not None:
                     # Two bands that only the refining colours join: each filter takes its own band's

@@ -176,10 +176,21 @@ def test_two_touching_same_coloured_bands_are_split_between_their_markers(refine
     centres, area = sides
     np.testing.assert_allclose(centres, [[140.5, 120.5], [163.5, 120.5]], atol=1.0)
     assert area[1] > area[0] > 0.8 * np.pi * 12**2
+    # The blob is measured in one window round both anchors: it has exactly the two discs' pixels.
+    mask = np.zeros(img.shape[:2], np.uint8)
+    cv2.circle(mask, (140, 120), 12, 255, -1)
+    cv2.circle(mask, (163, 120), 14, 255, -1)
+    pixels = int(np.count_nonzero(mask))
+    assert area.sum() == pixels
+    anchors = np.array([[139.0, 122.0], [165.0, 119.0]])
+    assert refiner.split(img, anchors, INDEX["right_shoulder"], min_area=pixels) is not None
+    assert refiner.split(img, anchors, INDEX["right_shoulder"], min_area=pixels + 1) is None
+    assert refiner.shared(img, anchors, INDEX["right_shoulder"])
     apart = np.full_like(img, 70)
     cv2.circle(apart, (100, 120), 12, pink, -1)
     cv2.circle(apart, (200, 120), 14, pink, -1)
     assert refiner.split(apart, np.array([[100.0, 120.0], [200.0, 120.0]]), INDEX["right_shoulder"]) is None
+    assert not refiner.shared(apart, np.array([[100.0, 120.0], [200.0, 120.0]]), INDEX["right_shoulder"])
     assert refiner.split(img, np.array([[np.nan, 0.0], [165.0, 119.0]]), INDEX["right_shoulder"]) is None
     with pytest.raises(ValueError, match="anchors"):
         refiner.split(img, np.zeros((3, 2)), INDEX["right_shoulder"])
