@@ -240,6 +240,7 @@ class Tracker:
         self._depth: FloatArray = np.full(k, np.nan)  # each marker's depth in each camera (any scale)
         self._tpose_area: FloatArray = np.full(k, np.nan)
         self._tpose_depth: FloatArray = np.full(k, np.nan)  # the first depths told after start
+        self._alone_radius: FloatArray = np.full(k, np.nan)  # disc radius of its blob last seen alone, at T-pose depth
         self.behind: BoolArray = np.zeros(k, bool)  # this frame's views of a band behind its twin
         self._searched = np.zeros(k, bool)  # brought back by a search this frame
         self.follow_light = bool(follow_light)
@@ -285,6 +286,7 @@ class Tracker:
         self.lost[:] = False
         self._touching[:] = False
         self._tpose_depth[:] = np.nan
+        self._alone_radius[:] = np.nan
         self.last[:] = found
         self.points[:] = found
         self.confidence[:] = 1.0
@@ -480,8 +482,8 @@ class Tracker:
         blob's centre, and neither shows anything the 3D can weigh (``shown``
         0). But where one of the two markers is behind the other
         (:meth:`depth`), the one behind sees what shows of its band beside
-        the front one's: the blob less the front band's disc (its T-pose
-        radius at its depth now). While that is at least
+        the front one's: the blob less the front band's disc (its radius as
+        last seen alone, at least its T-pose one, at its depth now). While that is at least
         :data:`BEHIND_SHOWS` of its own disc, and on its side of the front
         band's centre (not the front band's far rim), it is the estimate, flagged
         (:attr:`TrackState.behind`: the shared blob's pull leaves the view
@@ -504,6 +506,14 @@ class Tracker:
             usable[sl] = self._refiners[c].usable[self.marker_of[sl]]
         with np.errstate(invalid="ignore"):
             self.shown[:] = np.where(usable & ~self.lost, area / self._tpose_area, np.nan)
+        # A blob with no same-coloured marker near it is its band's alone: how large it looks.
+        where = np.where(self.lost[:, None], self.last, self.points)
+        a, b = self._twins
+        with np.errstate(invalid="ignore"):
+            near = np.hypot(*(where[a] - where[b]).T) < self._refiners[0].window
+        alone = ~self.lost & (area > 0)
+        alone[a[near]] = alone[b[near]] = False
+        self._alone_radius[alone] = np.sqrt(area[alone] / np.pi) / self._depth_scale[alone]
         # A filter whose estimate has sat on no blob of its colour for a while follows
         # something else (the room under a changed light): it is lost, and recovery looks.
         self._off_blob = np.where(~self.lost & usable & (area == 0), self._off_blob + 1, 0)
@@ -549,12 +559,8 @@ class Tracker:
                 elif (back := self._behind(ka, kb)) >= 0 and not self._searched[back]:
                     # One band in front of the other: what shows of the one behind is the blob less
                     # the front band's disc. Enough of it is reported, not triangulated.
-                    front, scale = ka + kb - back, self._depth_scale
-                    rest = self._refiners[cam].beside(imgs[cam], self.points[front],
-                                                      float(self._tpose_radius[front] * scale[front]),
-                                                      before[back], int(self.marker_of[ka]))
-                    if (rest is not None and rest[1] >= BEHIND_SHOWS * self._tpose_area[back] * scale[back] ** 2
-                            and np.dot(rest[0] - self.points[front], before[back] - self.points[front]) > 0):
+                    rest = self._shows_behind(imgs[cam], back, ka + kb - back, before[back])
+                    if rest is not None:
                         self.points[back], self.shown[back], self.behind[back] = rest[0], 0.0, True
                     else:
                         self.lost[back], self.points[back] = True, np.nan
@@ -571,6 +577,23 @@ class Tracker:
         moved = self._touching | off
         bank.state[moved, :, :2] += (self.points[moved] - before[moved]).astype(np.float32)[:, None, :]
         bank.state[off, :, 2:] = 0.0  # what carried it off
+
+    def _shows_behind(self, img: Image, back: int, front: int, near: FloatArray) -> tuple[FloatArray, float] | None:
+        """What shows of filter ``back``'s band behind its same-coloured twin ``front``'s: the centroid
+        and pixel count of the blob under ``near`` less the front band's disc, when that is at least
+        :data:`BEHIND_SHOWS` of ``back``'s disc and on its side of the front band's centre (not the
+        front band's far rim); else None.
+
+        The front band's disc has its radius as last seen alone, at least its T-pose one, at its
+        depth now: an elbow band turned toward the camera looks larger than its depth says."""
+        scale = self._depth_scale
+        radius = np.fmax(self._tpose_radius[front], self._alone_radius[front]) * scale[front]
+        rest = self._refiners[back // N_MARKERS].beside(img, self.points[front], float(radius),
+                                                        near, int(self.marker_of[back]))
+        if (rest is None or not rest[1] >= BEHIND_SHOWS * self._tpose_area[back] * scale[back] ** 2
+                or not np.dot(rest[0] - self.points[front], near - self.points[front]) > 0):
+            return None
+        return rest
 
     def _weigh(self, ks: npt.NDArray[np.intp], d2: npt.NDArray[np.float32]) -> None:
         """Eqs. 3-4 for filters ``ks``; the exponent is shifted per filter against underflow."""
@@ -657,6 +680,8 @@ class Tracker:
         A lost filter with a hint (:meth:`hint`) is reseeded there first. One
         that the hint does not bring back, or that has none, searches round
         its last position and, in turns, the whole image, in the same frame.
+        One still lost, behind a live same-coloured twin, is reseeded on what
+        shows of its band beside the twin's (:meth:`_seed_behind`).
         """
         self.lost_for = np.where(self.lost, self.lost_for + 1, 0)
         hinted = [k for k in np.flatnonzero(self.lost) if self._reseed_on_hint(imgs, int(k))]
@@ -664,7 +689,8 @@ class Tracker:
         searched = [k for k in np.flatnonzero(self.lost) if self._search(imgs, int(k))]
         good = self._measure(imgs, searched, good)
         self._searched[searched] = ~self.lost[searched]
-        return good
+        behind = [k for k in np.flatnonzero(self.lost) if self._seed_behind(imgs, int(k))]
+        return self._measure(imgs, behind, good)
 
     def _reseed_on_hint(self, imgs: list[Image], k: int) -> bool:
         """Reseed lost filter ``k`` where the other views put it: on the free blob nearest to
@@ -706,6 +732,27 @@ class Tracker:
             return True
         if np.all(np.isfinite(self.last[k])):
             bank.reseed([k], self.last[k][None], SEED_RADIUS)  # park at the last position
+        return False
+
+    def _seed_behind(self, imgs: list[Image], k: int) -> bool:
+        """Reseed lost filter ``k`` on what shows of its band beside a live same-coloured twin in
+        front of it (:meth:`_shows_behind`, round its last position); whether it was.
+
+        Recovery's search leaves the blob they share to the twin's filter (:meth:`_claimed`), so
+        a band whose filter was lost beside its twin was not found again until it came out: in
+        crossing seed 0, the left shoulder band in the right camera, its filter lost where the
+        hidden right elbow's slid onto it, was null for 8 frames in view."""
+        cam, m = divmod(k, N_MARKERS)
+        if not np.all(np.isfinite(self.last[k])):
+            return False
+        for other in self.model.members(m):
+            j = cam * N_MARKERS + other
+            if j == k or self.lost[j] or self._behind(k, j) != k:
+                continue
+            rest = self._shows_behind(imgs[cam], k, j, self.last[k])
+            if rest is not None:
+                self._require().reseed([k], rest[0][None], max(2.0, float(np.sqrt(rest[1] / np.pi))))
+                return True
         return False
 
     def _measure(self, imgs: list[Image], ks: list[np.intp], good: npt.NDArray[np.intp]) -> npt.NDArray[np.intp]:

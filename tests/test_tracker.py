@@ -596,3 +596,45 @@ def test_particles_that_strayed_onto_a_twin_apart_from_its_own_band_count_for_no
         assert np.hypot(*(state.points[:, rs] - shoulder).T).max() < 3.0, (i, state.points[:, rs])
     on_twin = np.hypot(*(tracker.particles[:, le] - shoulder).transpose(2, 0, 1)) < 16
     assert on_twin.mean() < 0.02, on_twin.mean(axis=1)
+
+
+def test_a_lost_band_behind_a_nearer_twin_is_reseeded_on_what_shows_of_it() -> None:
+    """The pink shoulder band (radius 12) half behind the nearer pink elbow band (radius 15), one blob.
+
+    Recovery's search leaves the blob to the elbow's filter; the shoulder's is reseeded on the
+    blob less the elbow's disc (:meth:`Tracker._seed_behind`). That disc is the elbow band's
+    size as last seen alone (15 px, where its T-pose radius at its depth says 14.7)."""
+    rs, le = 2, 4
+    scene = Scene(11)
+    pink = COLOURS[MARKERS[rs]][::-1]
+    shoulder, elbow, far = np.array([300.0, 300.0]), np.array([316.0, 300.0]), np.array([390.0, 300.0])
+    tracker = Tracker(COLOURS, n_cameras=2, seed=11)
+    tracker.start(scene.frame(0))
+    depth = np.ones((2, 6))
+    tracker.depth(depth)  # the T-pose's
+    depth[:, le] = 0.95
+    tracker.depth(depth)
+    for cam in range(2):
+        tracker.reseed(cam, rs, shoulder, spread=2.0)
+        tracker.reseed(cam, le, far, spread=2.0)
+
+    def frames(at: np.ndarray, i: int) -> list[np.ndarray]:
+        out = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
+        for img in out:
+            disc(img, shoulder, RADII[rs], pink)
+            disc(img, at, 15, pink)  # drawn after: in front
+        return out
+
+    for i in range(1, 4):  # the elbow band alone: its size is measured
+        tracker.update(frames(far, i))
+    images = frames(elbow, 4)
+    tracker.points[le], tracker.lost[rs], tracker.last[rs] = elbow, True, shoulder
+    assert tracker._seed_behind(images, rs)
+    ys, xs = np.mgrid[0:480, 0:640] + 0.5
+    shows = (np.hypot(xs - shoulder[0], ys - shoulder[1]) < RADII[rs]) & (np.hypot(xs - elbow[0], ys - elbow[1]) > 15.0)
+    crescent = np.array([xs[shows].mean(), ys[shows].mean()])  # about (294.4, 300)
+    np.testing.assert_allclose(tracker.particles[0, rs].mean(axis=0), crescent, atol=1.0)
+    # All but a sliver of the shoulder band covered: not brought back.
+    images = frames(shoulder + (6.0, 0.0), 5)
+    tracker.points[le] = shoulder + (6.0, 0.0)
+    assert not tracker._seed_behind(images, rs)
