@@ -736,7 +736,9 @@ class Tracker:
 
     def _seed_behind(self, imgs: list[Image], k: int) -> bool:
         """Reseed lost filter ``k`` on what shows of its band beside a live same-coloured twin in
-        front of it (:meth:`_shows_behind`, round its last position); whether it was.
+        front of it (:meth:`_shows_behind`, round its last position), if that lies within its own
+        disc of its last position; whether it was. Without that bound, in clap seed 2 the hidden
+        left shoulder's filter was put on the right elbow band's rim, 150 px away, for 7 frames.
 
         Recovery's search leaves the blob they share to the twin's filter (:meth:`_claimed`), so
         a band whose filter was lost beside its twin was not found again until it came out: in
@@ -750,7 +752,7 @@ class Tracker:
             if j == k or self.lost[j] or self._behind(k, j) != k:
                 continue
             rest = self._shows_behind(imgs[cam], k, j, self.last[k])
-            if rest is not None:
+            if rest is not None and np.hypot(*(rest[0] - self.last[k])) <= self._tpose_radius[k] * self._depth_scale[k]:
                 self._require().reseed([k], rest[0][None], max(2.0, float(np.sqrt(rest[1] / np.pi))))
                 return True
         return False
