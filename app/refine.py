@@ -391,20 +391,28 @@ class BlobRefiner:
         return out, area
 
     def beside(self, image: Image, front: npt.ArrayLike, radius: float, back: npt.ArrayLike,
-               marker: int) -> tuple[FloatArray, float] | None:
+               marker: int) -> tuple[FloatArray, float, FloatArray] | None:
         """What shows of a band behind a same-coloured one: the blob under it less the front band's disc.
+
+        The blob pulls an estimate of the front band toward the one behind
+        (two equal touching discs: to their midpoint). The front band's
+        disc is centred on the smallest circle round its side of the blob
+        (the pixels nearer ``front`` than ``back``): a band's outline, where
+        more than half of it is on that side.
 
         Args:
             image: the ``(h, w, 3) uint8`` BGR frame.
-            front : (2,) float, the front band's centre (corner-origin pixels).
+            front : (2,) float, where the front band was (corner-origin pixels).
             radius: the front band's radius, px.
             back : (2,) float, the estimate of the band behind.
             marker: the marker whose colour they share.
 
         Returns:
             the (2,) float centroid and the pixel count of the blob's pixels
-            outside the disc, or None when fewer than :data:`MIN_AREA` are (or
-            the colour is not usable).
+            outside the disc, and the (2,) float centre of the disc; None when
+            fewer than :data:`MIN_AREA` pixels are outside, when ``back`` is
+            within half the radius of ``front`` (that band is covered), or when
+            the colour is not usable.
 
         Raises:
             ValueError: on arrays of the wrong shape.
@@ -412,6 +420,8 @@ class BlobRefiner:
         f, b = np.asarray(front, dtype=np.float64), np.asarray(back, dtype=np.float64)
         check_shape(f, (2,), "front")
         check_shape(b, (2,), "back")
+        if not np.hypot(*(b - f)) > radius / 2:  # covered (and too near for a side of its own)
+            return None
         found = self._anchored(image, np.stack([f, b]), marker)
         if found is None:
             return None
@@ -419,7 +429,12 @@ class BlobRefiner:
         step = self.step
         ys, xs = np.nonzero(labels == own[1])
         x, y = xs * step + 0.5 + x0, ys * step + 0.5 + y0  # the pixels' centres
+        if own[0] == own[1]:
+            mine = np.hypot(x - f[0], y - f[1]) <= np.hypot(x - b[0], y - b[1])
+            if mine.sum() >= MIN_AREA:
+                (cx, cy), _ = cv2.minEnclosingCircle(np.stack([x[mine], y[mine]], axis=1).astype(np.float32))
+                f = np.array([cx, cy], dtype=np.float64)
         outside = np.hypot(x - f[0], y - f[1]) > radius
         if outside.sum() < MIN_AREA:
             return None
-        return np.array([x[outside].mean(), y[outside].mean()]), float(outside.sum() * step * step)
+        return np.array([x[outside].mean(), y[outside].mean()]), float(outside.sum() * step * step), f

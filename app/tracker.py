@@ -111,8 +111,10 @@ EXCLUDE = 1.0
 FRONT_MARGIN = 0.02
 #: A band behind its same-coloured twin, on one blob with it, shows when the blob beside the
 #: front band's disc is at least this fraction of its own disc (its T-pose area at its depth
-#: now). Chosen on crossing (0.25 left hidden bands followed beside the front one; 0.45 no better).
-BEHIND_SHOWS = 0.35
+#: now). Chosen on crossing seeds 0-12: with the front disc centred on its own band's outline,
+#: 0.35 took the rim of a front band seen from the side for a hidden band behind it (before
+#: the other guards, swaps over 5 frames in 7 of the 13 sessions, against 5 at 0.45).
+BEHIND_SHOWS = 0.45
 #: One marker's blob spans a circle of radius at most this times the square root of its
 #: T-pose area (a wider one has the room in it: :func:`armcap.refine.blob_centre`). On the
 #: simulator's marker ID buffer, a band's circle reached 0.91 and a glove's 1.05.
@@ -487,8 +489,10 @@ class Tracker:
         :data:`BEHIND_SHOWS` of its own disc, and on its side of the front
         band's centre (not the front band's far rim), it is the estimate, flagged
         (:attr:`TrackState.behind`: the shared blob's pull leaves the view
-        too biased in depth to triangulate), and the filter is lost when less
-        shows; one that a search has just put there is a newcomer, as above.
+        too biased in depth to triangulate), the front band's estimate goes to
+        its disc's centre (off the pull toward the one behind), and the filter
+        behind is lost when less shows; one that a search has just put there is
+        a newcomer, as above.
         The particles follow an estimate that took its own part of a
         shared blob, and one that refined more than its marker's T-pose
         radius away (the cloud slid off its band), whose velocities are also
@@ -560,8 +564,9 @@ class Tracker:
                     # One band in front of the other: what shows of the one behind is the blob less
                     # the front band's disc. Enough of it is reported, not triangulated.
                     rest = self._shows_behind(imgs[cam], back, ka + kb - back, before[back])
-                    if rest is not None:
+                    if rest is not None:  # the front band's estimate goes to its disc's centre
                         self.points[back], self.shown[back], self.behind[back] = rest[0], 0.0, True
+                        self.points[ka + kb - back] = rest[2]
                     else:
                         self.lost[back], self.points[back] = True, np.nan
                 else:  # one blob, too small for both: it is one marker's
@@ -578,20 +583,24 @@ class Tracker:
         bank.state[moved, :, :2] += (self.points[moved] - before[moved]).astype(np.float32)[:, None, :]
         bank.state[off, :, 2:] = 0.0  # what carried it off
 
-    def _shows_behind(self, img: Image, back: int, front: int, near: FloatArray) -> tuple[FloatArray, float] | None:
-        """What shows of filter ``back``'s band behind its same-coloured twin ``front``'s: the centroid
-        and pixel count of the blob under ``near`` less the front band's disc, when that is at least
-        :data:`BEHIND_SHOWS` of ``back``'s disc and on its side of the front band's centre (not the
-        front band's far rim); else None.
+    def _shows_behind(self, img: Image, back: int, front: int,
+                      near: FloatArray) -> tuple[FloatArray, float, FloatArray] | None:
+        """What shows of filter ``back``'s band (estimate ``near``) behind its same-coloured twin
+        ``front``'s (:meth:`armcap.refine.BlobRefiner.beside`): the centroid and pixel count of
+        the blob less the front band's disc, and the disc's centre; None unless that is at least
+        :data:`BEHIND_SHOWS` of ``back``'s disc, on its side of the front band's centre (not the
+        front band's far rim) and within its disc of where it was last.
 
         The front band's disc has its radius as last seen alone, at least its T-pose one, at its
-        depth now: an elbow band turned toward the camera looks larger than its depth says."""
+        depth now (an elbow band turned toward the camera looks larger than its depth says), and
+        is found round the front band's last estimate."""
         scale = self._depth_scale
         radius = np.fmax(self._tpose_radius[front], self._alone_radius[front]) * scale[front]
-        rest = self._refiners[back // N_MARKERS].beside(img, self.points[front], float(radius),
-                                                        near, int(self.marker_of[back]))
+        anchor = self.last[front] if np.all(np.isfinite(self.last[front])) else self.points[front]
+        rest = self._refiners[back // N_MARKERS].beside(img, anchor, float(radius), near, int(self.marker_of[back]))
         if (rest is None or not rest[1] >= BEHIND_SHOWS * self._tpose_area[back] * scale[back] ** 2
-                or not np.dot(rest[0] - self.points[front], near - self.points[front]) > 0):
+                or not np.dot(rest[0] - rest[2], near - rest[2]) > 0
+                or not np.hypot(*(rest[0] - self.last[back])) <= self._tpose_radius[back] * scale[back]):
             return None
         return rest
 
@@ -736,9 +745,11 @@ class Tracker:
 
     def _seed_behind(self, imgs: list[Image], k: int) -> bool:
         """Reseed lost filter ``k`` on what shows of its band beside a live same-coloured twin in
-        front of it (:meth:`_shows_behind`, round its last position), if that lies within its own
-        disc of its last position; whether it was. Without that bound, in clap seed 2 the hidden
-        left shoulder's filter was put on the right elbow band's rim, 150 px away, for 7 frames.
+        front of it (:meth:`_shows_behind`, round its last position), unless the other views put
+        it farther than :data:`HINT_SEARCH` from there (:meth:`hint`); whether it was. Without
+        the bound to its last position, clap seed 2 put the hidden left shoulder's filter on the
+        right elbow band's rim, 150 px away, for 7 frames; without the hint's, punch seed 2 put
+        it there for 13, its last position taken over from the elbow's filter (:meth:`swap`).
 
         Recovery's search leaves the blob they share to the twin's filter (:meth:`_claimed`), so
         a band whose filter was lost beside its twin was not found again until it came out: in
@@ -752,7 +763,7 @@ class Tracker:
             if j == k or self.lost[j] or self._behind(k, j) != k:
                 continue
             rest = self._shows_behind(imgs[cam], k, j, self.last[k])
-            if rest is not None and np.hypot(*(rest[0] - self.last[k])) <= self._tpose_radius[k] * self._depth_scale[k]:
+            if rest is not None and not np.hypot(*(rest[0] - self.hints[k])) > HINT_SEARCH:  # no hint: nan
                 self._require().reseed([k], rest[0][None], max(2.0, float(np.sqrt(rest[1] / np.pi))))
                 return True
         return False

@@ -203,13 +203,15 @@ def test_what_shows_of_a_band_behind_its_twin_is_the_blob_less_the_front_disc(re
     cv2.circle(img, (140, 120), 12, pink, -1)
     cv2.circle(img, (152, 120), 14, pink, -1)
     front = np.array([152.5, 120.5])
-    shows = refiner.beside(img, front, 14.0, [142.0, 121.0], INDEX["right_shoulder"])
-    assert shows is not None
-    centre, pixels = shows
+    for where in (front, front - (3.0, 0.0)):  # the elbow band's centre, or an estimate pulled toward the shoulder
+        shows = refiner.beside(img, where, 14.0, [142.0, 121.0], INDEX["right_shoulder"])
+        assert shows is not None
+        np.testing.assert_allclose(shows[2], front, atol=0.5)  # the circle round the elbow's side of the blob
+    centre, pixels, disc = shows
     mask = np.zeros(img.shape[:2], np.uint8)
     cv2.circle(mask, (140, 120), 12, 255, -1)
     ys, xs = np.nonzero(mask)
-    left = np.hypot(xs + 0.5 - front[0], ys + 0.5 - front[1]) > 14.0  # the shoulder's pixels outside the disc
+    left = np.hypot(xs + 0.5 - disc[0], ys + 0.5 - disc[1]) > 14.0  # the shoulder's pixels outside the disc
     assert pixels == left.sum()
     np.testing.assert_allclose(centre, [xs[left].mean() + 0.5, ys[left].mean() + 0.5], atol=1e-9)
     assert centre[0] < 140.5 - 3.0  # the part that shows, off the shoulder's centre, away from the elbow

@@ -628,7 +628,7 @@ def test_a_lost_band_behind_a_nearer_twin_is_reseeded_on_what_shows_of_it() -> N
     for i in range(1, 4):  # the elbow band alone: its size is measured
         tracker.update(frames(far, i))
     images = frames(elbow, 4)
-    tracker.points[le], tracker.lost[rs], tracker.last[rs] = elbow, True, shoulder
+    tracker.points[le], tracker.last[le], tracker.lost[rs], tracker.last[rs] = elbow, elbow, True, shoulder
     assert tracker._seed_behind(images, rs)
     ys, xs = np.mgrid[0:480, 0:640] + 0.5
     shows = (np.hypot(xs - shoulder[0], ys - shoulder[1]) < RADII[rs]) & (np.hypot(xs - elbow[0], ys - elbow[1]) > 15.0)
@@ -636,5 +636,5 @@ def test_a_lost_band_behind_a_nearer_twin_is_reseeded_on_what_shows_of_it() -> N
     np.testing.assert_allclose(tracker.particles[0, rs].mean(axis=0), crescent, atol=1.0)
     # All but a sliver of the shoulder band covered: not brought back.
     images = frames(shoulder + (6.0, 0.0), 5)
-    tracker.points[le] = shoulder + (6.0, 0.0)
+    tracker.points[le] = tracker.last[le] = shoulder + (6.0, 0.0)
     assert not tracker._seed_behind(images, rs)
