@@ -31,14 +31,15 @@ filters (filter ``k`` is camera ``k // 6``, marker ``k % 6``). A frame is:
 A filter's particles on its same-coloured twin's band count as off its
 colour while the two are apart, or while the twin is nearer the camera
 (:meth:`Tracker.depth`; the twin's band a disc of its T-pose radius, scaled
-by its depth then and now). Two live filters of one colour on one spot: the
-one behind the other follows what shows of its band beside the front one's
-(:meth:`armcap.refine.BlobRefiner.beside`), a view reported but not
-triangulated (:attr:`TrackState.behind`), and is lost when too little shows;
-without depths, the one whose last position was farther from the spot is
-lost. Unless their bands touch (one blob over twice a marker's T-pose
-area): then each takes its own side of the blob
-(:meth:`armcap.refine.BlobRefiner.split`).
+by its depth then and now). Two live filters of one colour on one blob too
+small for both: the one behind the other follows what shows of its band
+beside the front one's (:meth:`armcap.refine.BlobRefiner.beside`), a view
+reported but not triangulated (:attr:`TrackState.behind`), and is lost when
+too little shows; without depths, the one whose last position was farther
+from the spot is lost. Unless their bands touch (one blob over twice a
+marker's T-pose area): then each takes its own side of the blob
+(:meth:`armcap.refine.BlobRefiner.split`). A lost filter behind a live twin
+is reseeded on what shows of its band the same way (:meth:`Tracker._seed_behind`).
 
 Each live estimate then moves to the centre of its blob (:mod:`armcap.refine`).
 A cloud whose estimate refines more than its marker's T-pose radius away
@@ -563,10 +564,11 @@ class Tracker:
                 elif (back := self._behind(ka, kb)) >= 0 and not self._searched[back]:
                     # One band in front of the other: what shows of the one behind is the blob less
                     # the front band's disc. Enough of it is reported, not triangulated.
-                    rest = self._shows_behind(imgs[cam], back, ka + kb - back, before[back])
+                    front = ka + kb - back
+                    rest = self._shows_behind(imgs[cam], back, front, before[back])
                     if rest is not None:  # the front band's estimate goes to its disc's centre
                         self.points[back], self.shown[back], self.behind[back] = rest[0], 0.0, True
-                        self.points[ka + kb - back] = rest[2]
+                        self.points[front] = rest[2]
                     else:
                         self.lost[back], self.points[back] = True, np.nan
                 else:  # one blob, too small for both: it is one marker's
