@@ -9,6 +9,7 @@ so a failed run never leaves a partial file under the output name.
 from __future__ import annotations
 
 import json
+import math
 import os
 from pathlib import Path
 from typing import IO, Any, Iterator, Mapping
@@ -26,13 +27,13 @@ class MotionError(ArmcapError):
 
 
 def _num(value: float, digits: int) -> float | None:
-    return round(float(value), digits) if np.isfinite(value) else None
+    return round(value, digits) if math.isfinite(value) else None
 
 
-def _vec(values: np.ndarray, digits: int) -> list[float] | None:
-    if not np.all(np.isfinite(values)):
+def _vec(values: list[float], digits: int) -> list[float] | None:
+    if not all(math.isfinite(v) for v in values):
         return None
-    return [round(float(v), digits) for v in values]
+    return [round(v, digits) for v in values]
 
 
 def frame_record(
@@ -62,11 +63,12 @@ def frame_record(
     check_shape(image, (None, len(MARKERS), 2), "image")
     check_shape(position, (len(MARKERS), 3), "position")
     check_shape(confidence, (len(MARKERS),), "confidence")
+    views, places, sure = image.transpose(1, 0, 2).tolist(), position.tolist(), confidence.tolist()  # Python floats
     markers = {
         name: {
-            "image": [_vec(image[c, m], 2) for c in range(image.shape[0])],
-            "position": _vec(position[m], 3),
-            "confidence": _num(np.clip(confidence[m], 0.0, 1.0), 3) or 0.0,
+            "image": [_vec(view, 2) for view in views[m]],
+            "position": _vec(places[m], 3),
+            "confidence": _num(min(max(sure[m], 0.0), 1.0), 3) or 0.0,
         }
         for m, name in enumerate(MARKERS)
     }
@@ -74,7 +76,7 @@ def frame_record(
         "frame": int(frame),
         "time": round(float(time), 6),
         "markers": markers,
-        "bones": {name: [round(float(v), 6) for v in q] for name, q in bones.items()},
+        "bones": {name: [round(v, 6) for v in np.asarray(q, dtype=np.float64).tolist()] for name, q in bones.items()},
     }
 
 

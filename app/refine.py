@@ -144,14 +144,15 @@ class BlobRefiner:
         self.usable = ref[:, 1] >= MIN_REFERENCE_SATURATION
         self.core_saturation = CORE_SATURATION * ref[:, 1]
 
-    def _mask(self, hsv: Image, marker: int) -> Image:
+    def _mask(self, hsv: Image, marker: int, out: Image | None = None) -> Image:
         """(h, w) uint8, 255 where an HSV image's pixel has ``marker``'s colour (:attr:`ranges`,
-        less :attr:`exclusions`)."""
-        mask = np.zeros(hsv.shape[:2], np.uint8)
-        for lo, hi in self.ranges[marker]:
-            mask |= cv2.inRange(hsv, lo, hi)
+        less :attr:`exclusions`); into ``out`` (contiguous) if given."""
+        (lo, hi), *more = self.ranges[marker]
+        mask = cv2.inRange(hsv, lo, hi, dst=out)
+        for lo, hi in more:
+            cv2.bitwise_or(mask, cv2.inRange(hsv, lo, hi), dst=mask)
         for lo, hi in self.exclusions[marker]:
-            mask &= ~cv2.inRange(hsv, lo, hi)
+            cv2.subtract(mask, cv2.inRange(hsv, lo, hi), dst=mask)  # 0 or 255 each: mask & ~other
         return mask
 
     def refine(self, image: Image, centres: npt.ArrayLike, markers: npt.ArrayLike,
@@ -206,9 +207,9 @@ class BlobRefiner:
         full = 2 * r  # window side in image pixels, sampled every ``step``
         size = full // step
         # Window origins, clipped so every window lies inside the image.
-        x0 = np.clip(np.floor(centres[todo, 0]).astype(int) - r, 0, max(w - full, 0))
-        y0 = np.clip(np.floor(centres[todo, 1]).astype(int) - r, 0, max(h - full, 0))
-        tiles = np.stack([image[y:y + full:step, x:x + full:step] for x, y in zip(x0, y0)])  # (t, s, s, 3)
+        x0 = np.minimum(np.maximum(np.floor(centres[todo, 0]).astype(int) - r, 0), max(w - full, 0))
+        y0 = np.minimum(np.maximum(np.floor(centres[todo, 1]).astype(int) - r, 0), max(h - full, 0))
+        tiles = np.stack([image[y:y + full:step, x:x + full:step] for x, y in zip(x0.tolist(), y0.tolist())])
         if tiles.shape[1:3] != (size, size):  # an image smaller than one window
             return out, area, todo[:0], todo[:0]
         hsv = cv2.cvtColor(tiles.reshape(-1, size, 3), cv2.COLOR_BGR2HSV).reshape(tiles.shape)
@@ -216,8 +217,8 @@ class BlobRefiner:
         # The tiles' masks stacked, each followed by an empty row, so one morphology pass
         # treats every tile apart.
         masks = np.zeros((len(todo), size + 1, size), np.uint8)
-        for t, mk in enumerate(m):
-            masks[t, :size] = self._mask(hsv[t], mk)
+        for t, mk in enumerate(m.tolist()):
+            self._mask(hsv[t], mk, out=masks[t, :size])
         # Each blob's core (what :func:`blob_centre` circles): its pixels of nearly the marker's
         # saturation, without lines and specks one sample thin (noise, the edge of clutter).
         core = masks.copy()
@@ -228,50 +229,52 @@ class BlobRefiner:
         # sizeable one (by centroid) in its tile.
         own = np.zeros(masks.shape, bool)
         beside = np.zeros(len(todo), bool)  # the estimate is on none of its tile's blobs
-        for t, k in enumerate(todo):
-            local = (centres[k] - (x0[t], y0[t]) - 0.5) / step  # estimate in tile pixels (centre origin)
-            col, row = min(max(int(local[0]), 0), size - 1), min(max(int(local[1]), 0), size - 1)
+        local = (centres[todo] - np.stack([x0, y0], axis=1) - 0.5) / step  # estimates in tile pixels
+        cells = np.minimum(np.maximum(local.astype(int), 0), size - 1).tolist()  # (col, row), as int() truncates
+        pixel_area = step * step
+        for t, (k, (col, row)) in enumerate(zip(todo.tolist(), cells)):
             tile = masks[t, :size]
             if tile[row, col]:
                 pixels = cv2.floodFill(tile, None, (col, row), _FILLED, flags=8)[0]
-                blob = tile == _FILLED
-            else:
-                n, labels, stats, cents = cv2.connectedComponentsWithStats(tile, connectivity=8)
-                big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
-                if big.size == 0:
-                    continue
-                # A ring round the arm, the estimate on the arm inside it: the ring's box holds the
-                # estimate, and its centroid may be farther than a piece of the ring cut off from it.
-                x, y, bw, bh = stats[big, :4].T
-                round_it = big[(x <= col) & (col < x + bw) & (y <= row) & (row < y + bh)]
-                big = round_it if round_it.size else big
-                label = big[int(np.argmin(np.hypot(*(cents[big] - local).T)))]
-                pixels, blob = stats[label, cv2.CC_STAT_AREA], labels == label
-                beside[t] = True
-            if pixels >= MIN_AREA:
-                own[t, :size] = blob
-                area[k] = pixels * step * step
+                if pixels >= MIN_AREA:
+                    np.equal(tile, _FILLED, out=own[t, :size])
+                    area[k] = pixels * pixel_area
+                continue
+            n, labels, stats, cents = cv2.connectedComponentsWithStats(tile, connectivity=8)
+            big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
+            if big.size == 0:
+                continue
+            # A ring round the arm, the estimate on the arm inside it: the ring's box holds the
+            # estimate, and its centroid may be farther than a piece of the ring cut off from it.
+            x, y, bw, bh = stats[big, :4].T
+            round_it = big[(x <= col) & (col < x + bw) & (y <= row) & (row < y + bh)]
+            big = round_it if round_it.size else big
+            label = big[int(np.argmin(np.hypot(*(cents[big] - local[t]).T)))]
+            np.equal(labels, label, out=own[t, :size])
+            area[k] = stats[label, cv2.CC_STAT_AREA] * pixel_area
+            beside[t] = True
         circled = own & (core > 0)
         # The smallest circle round a set of pixels touches only its convex hull, whose corners
         # are each the leftmost or rightmost pixel of their row: circle those, two a row.
         tt, rr = np.nonzero(circled.any(axis=2))
         ends = np.stack([circled[tt, rr].argmax(axis=1), size - 1 - circled[tt, rr, ::-1].argmax(axis=1)], axis=1)
         rim = np.stack([ends, np.repeat(rr[:, None], 2, axis=1)], axis=2).reshape(-1, 2).astype(np.float32)
-        bounds = 2 * np.searchsorted(tt, np.arange(len(todo) + 1))
-        for t in np.flatnonzero(area[todo] > 0):
+        bounds = (2 * np.searchsorted(tt, np.arange(len(todo) + 1))).tolist()
+        origins = np.stack([x0, y0], axis=1).tolist()
+        for t in np.flatnonzero(area[todo] > 0).tolist():
             k = todo[t]
-            pts = rim[bounds[t]:bounds[t + 1]]
-            if len(pts):
-                (cx, cy), spread = cv2.minEnclosingCircle(pts)
-                centre = np.array([cx, cy])
+            lo, hi = bounds[t], bounds[t + 1]
+            if hi > lo:
+                (cx, cy), spread = cv2.minEnclosingCircle(rim[lo:hi])
                 if spread > limit[k] / step:  # wider than one marker: the core's centroid (blob_centre)
                     ys, xs = np.nonzero(circled[t])
-                    centre = np.array([xs.mean(), ys.mean()])
+                    cx, cy = xs.mean(), ys.mean()
             else:  # a core too thin for the opening: the whole blob
                 ys, xs = np.nonzero(own[t])
-                centre = blob_centre(xs, ys, limit[k] / step)
+                cx, cy = blob_centre(xs, ys, limit[k] / step)
             # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
-            out[k] = centre * step + 0.5 + (x0[t], y0[t])
+            ox, oy = origins[t]
+            out[k, 0], out[k, 1] = cx * step + 0.5 + ox, cy * step + 0.5 + oy
         # A blob that runs out of its window (where that is not the image's edge).
         cut = (own[:, 0].any(axis=1) & (y0 > 0)) | (own[:, size - 1].any(axis=1) & (y0 + full < h))
         cut |= (own[:, :size, 0].any(axis=1) & (x0 > 0)) | (own[:, :size, size - 1].any(axis=1) & (x0 + full < w))
