@@ -29,12 +29,14 @@ bands' 3.1-5.7 px and 1.0-1.5 px; the gloves' 1.0-2.6 px and 0.6-1.3 px. A
 blob wider than one marker can be (the room's colour under a changed light
 joined to it) gives its centroid instead.
 
-All windows of a camera are cut, converted and tested in one go; the blob
-under each estimate is flood-filled from it, and its circle is taken round
-the ends of its rows (the corners of its convex hull are among them), which
-gives the circle round all its pixels. Against labelling all windows at once
-and circling every pixel, a call on the `slow` scenario went from 0.71 to
-0.44 ms (timed ad hoc over 400 calls captured from `armcap process`).
+All windows of every camera are cut, converted and tested in one go
+(:func:`refine_views`); the blob under each estimate is flood-filled from
+it, and its circle is taken round the ends of its rows (the corners of its
+convex hull are among them), which gives the circle round all its pixels.
+Against labelling all windows at once and circling every pixel, a call on
+the `slow` scenario went from 0.71 to 0.44 ms (timed ad hoc over 400 calls
+captured from `armcap process`); both cameras' windows in one call instead
+of one call each, 1.52 to 1.10 ms a frame pair (302 frame pairs' calls).
 
 Two same-coloured bands that touch in the image make one blob, whose
 centre is neither's: :meth:`BlobRefiner.shared` tells whether two estimates
@@ -43,6 +45,8 @@ are on one blob, :meth:`BlobRefiner.split` gives each its own side, and
 """
 
 from __future__ import annotations
+
+from typing import Sequence
 
 import cv2
 import numpy as np
@@ -157,12 +161,7 @@ class BlobRefiner:
 
     def refine(self, image: Image, centres: npt.ArrayLike, markers: npt.ArrayLike,
                radius: npt.ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
-        """Refined centres of one camera's markers.
-
-        An estimate beside its blob (on none of its window's blobs), whose
-        blob runs out of the window, is looked at again in a window round the
-        blob's centre, up to :data:`LOOKS` windows in all: particles that
-        slid off a band see only a sliver of it.
+        """Refined centres of one camera's markers (:func:`refine_views` of one camera).
 
         Args:
             image: the ``(h, w, 3) uint8`` BGR frame.
@@ -172,113 +171,13 @@ class BlobRefiner:
                 make (:func:`blob_centre`), or None for no limit.
 
         Returns:
-            refined : (k, 2) float, the blob's centre (:func:`blob_centre`), or the
-                estimate where no blob was found.
-            area : (k,) float, the blob's pixel count (0 where none).
+            as :func:`refine_views`.
 
         Raises:
             ValueError: on arrays of the wrong shape.
         """
-        centres = np.asarray(centres, dtype=np.float64)
         markers = np.asarray(markers, dtype=np.intp)
-        check_shape(centres, (None, 2), "centres")
-        check_shape(markers, (len(centres),), "markers")
-        limit = np.full(len(centres), np.inf) if radius is None else np.asarray(radius, dtype=np.float64)
-        check_shape(limit, (len(centres),), "radius")
-        out, area, _, todo = self._look(image, centres, markers, limit)
-        for _ in range(LOOKS - 1):
-            if todo.size == 0:
-                break
-            out[todo], area[todo], cut, _ = self._look(image, out[todo], markers[todo], limit[todo])
-            todo = todo[cut]
-        return out, area
-
-    def _look(self, image: Image, centres: FloatArray, markers: npt.NDArray[np.intp],
-              limit: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.intp], npt.NDArray[np.intp]]:
-        """:meth:`refine` in one window each; also the rows whose blob runs out of its window,
-        and of those the ones whose estimate was beside the blob."""
-        out = centres.copy()
-        area = np.zeros(len(centres))
-        todo = np.flatnonzero(np.isfinite(centres).all(axis=1) & self.usable[markers])
-        if todo.size == 0:
-            return out, area, todo, todo
-        h, w = image.shape[:2]
-        r, step = self.window, self.step
-        full = 2 * r  # window side in image pixels, sampled every ``step``
-        size = full // step
-        # Window origins, clipped so every window lies inside the image.
-        x0 = np.minimum(np.maximum(np.floor(centres[todo, 0]).astype(int) - r, 0), max(w - full, 0))
-        y0 = np.minimum(np.maximum(np.floor(centres[todo, 1]).astype(int) - r, 0), max(h - full, 0))
-        tiles = np.stack([image[y:y + full:step, x:x + full:step] for x, y in zip(x0.tolist(), y0.tolist())])
-        if tiles.shape[1:3] != (size, size):  # an image smaller than one window
-            return out, area, todo[:0], todo[:0]
-        hsv = cv2.cvtColor(tiles.reshape(-1, size, 3), cv2.COLOR_BGR2HSV).reshape(tiles.shape)
-        m = markers[todo]
-        # The tiles' masks stacked, each followed by an empty row, so one morphology pass
-        # treats every tile apart.
-        masks = np.zeros((len(todo), size + 1, size), np.uint8)
-        for t, mk in enumerate(m.tolist()):
-            self._mask(hsv[t], mk, out=masks[t, :size])
-        # Each blob's core (what :func:`blob_centre` circles): its pixels of nearly the marker's
-        # saturation, without lines and specks one sample thin (noise, the edge of clutter).
-        core = masks.copy()
-        core[:, :size] &= (hsv[..., 1] >= self.core_saturation[m][:, None, None]).view(np.uint8)
-        flat = core.reshape(-1, size)
-        core = cv2.dilate(cv2.erode(flat, _CORE, anchor=(0, 0)), _CORE, anchor=(1, 1)).reshape(masks.shape)
-        # Each tile's blob: the one under the estimate (filled from it), else the nearest
-        # sizeable one (by centroid) in its tile.
-        own = np.zeros(masks.shape, bool)
-        beside = np.zeros(len(todo), bool)  # the estimate is on none of its tile's blobs
-        local = (centres[todo] - np.stack([x0, y0], axis=1) - 0.5) / step  # estimates in tile pixels
-        cells = np.minimum(np.maximum(local.astype(int), 0), size - 1).tolist()  # (col, row), as int() truncates
-        pixel_area = step * step
-        for t, (k, (col, row)) in enumerate(zip(todo.tolist(), cells)):
-            tile = masks[t, :size]
-            if tile[row, col]:
-                pixels = cv2.floodFill(tile, None, (col, row), _FILLED, flags=8)[0]
-                if pixels >= MIN_AREA:
-                    np.equal(tile, _FILLED, out=own[t, :size])
-                    area[k] = pixels * pixel_area
-                continue
-            n, labels, stats, cents = cv2.connectedComponentsWithStats(tile, connectivity=8)
-            big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
-            if big.size == 0:
-                continue
-            # A ring round the arm, the estimate on the arm inside it: the ring's box holds the
-            # estimate, and its centroid may be farther than a piece of the ring cut off from it.
-            x, y, bw, bh = stats[big, :4].T
-            round_it = big[(x <= col) & (col < x + bw) & (y <= row) & (row < y + bh)]
-            big = round_it if round_it.size else big
-            label = big[int(np.argmin(np.hypot(*(cents[big] - local[t]).T)))]
-            np.equal(labels, label, out=own[t, :size])
-            area[k] = stats[label, cv2.CC_STAT_AREA] * pixel_area
-            beside[t] = True
-        circled = own & (core > 0)
-        # The smallest circle round a set of pixels touches only its convex hull, whose corners
-        # are each the leftmost or rightmost pixel of their row: circle those, two a row.
-        tt, rr = np.nonzero(circled.any(axis=2))
-        ends = np.stack([circled[tt, rr].argmax(axis=1), size - 1 - circled[tt, rr, ::-1].argmax(axis=1)], axis=1)
-        rim = np.stack([ends, np.repeat(rr[:, None], 2, axis=1)], axis=2).reshape(-1, 2).astype(np.float32)
-        bounds = (2 * np.searchsorted(tt, np.arange(len(todo) + 1))).tolist()
-        origins = np.stack([x0, y0], axis=1).tolist()
-        for t in np.flatnonzero(area[todo] > 0).tolist():
-            k = todo[t]
-            lo, hi = bounds[t], bounds[t + 1]
-            if hi > lo:
-                (cx, cy), spread = cv2.minEnclosingCircle(rim[lo:hi])
-                if spread > limit[k] / step:  # wider than one marker: the core's centroid (blob_centre)
-                    ys, xs = np.nonzero(circled[t])
-                    cx, cy = xs.mean(), ys.mean()
-            else:  # a core too thin for the opening: the whole blob
-                ys, xs = np.nonzero(own[t])
-                cx, cy = blob_centre(xs, ys, limit[k] / step)
-            # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
-            ox, oy = origins[t]
-            out[k, 0], out[k, 1] = cx * step + 0.5 + ox, cy * step + 0.5 + oy
-        # A blob that runs out of its window (where that is not the image's edge).
-        cut = (own[:, 0].any(axis=1) & (y0 > 0)) | (own[:, size - 1].any(axis=1) & (y0 + full < h))
-        cut |= (own[:, :size, 0].any(axis=1) & (x0 > 0)) | (own[:, :size, size - 1].any(axis=1) & (x0 + full < w))
-        return out, area, todo[cut], todo[cut & beside]
+        return refine_views([self], [image], centres, np.zeros(markers.shape, np.intp), markers, radius)
 
     def blobs(self, image: Image, roi: tuple[int, int, int, int], marker: int) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The blobs of a marker's colour in a region, by the refining colours (shading kept).
@@ -441,3 +340,145 @@ class BlobRefiner:
         if outside.sum() < MIN_AREA:
             return None
         return np.array([x[outside].mean(), y[outside].mean()]), float(outside.sum() * step * step), f
+
+
+def refine_views(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: npt.ArrayLike,
+                 cameras: npt.ArrayLike, markers: npt.ArrayLike,
+                 radius: npt.ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
+    """Refined centres of estimates in several cameras, all windows at once.
+
+    An estimate beside its blob (on none of its window's blobs), whose
+    blob runs out of the window, is looked at again in a window round the
+    blob's centre, up to :data:`LOOKS` windows in all: particles that
+    slid off a band see only a sliver of it.
+
+    Args:
+        refiners: each camera's refiner (all of one window and step).
+        images: each camera's ``(h, w, 3) uint8`` BGR frame.
+        centres : (k, 2) float, estimates (corner-origin pixels); nan rows are skipped.
+        cameras : (k,) int, the camera of each estimate.
+        markers : (k,) int, the marker of each estimate.
+        radius : (k,) float, the widest circle (px) each marker can
+            make (:func:`blob_centre`), or None for no limit.
+
+    Returns:
+        refined : (k, 2) float, the blob's centre (:func:`blob_centre`), or the
+            estimate where no blob was found.
+        area : (k,) float, the blob's pixel count (0 where none).
+
+    Raises:
+        ValueError: on arrays of the wrong shape, or refiners of different windows.
+    """
+    centres = np.asarray(centres, dtype=np.float64)
+    cameras = np.asarray(cameras, dtype=np.intp)
+    markers = np.asarray(markers, dtype=np.intp)
+    check_shape(centres, (None, 2), "centres")
+    check_shape(cameras, (len(centres),), "cameras")
+    check_shape(markers, (len(centres),), "markers")
+    limit = np.full(len(centres), np.inf) if radius is None else np.asarray(radius, dtype=np.float64)
+    check_shape(limit, (len(centres),), "radius")
+    if len(refiners) != len(images):
+        raise ValueError(f"need one image per refiner, got {len(images)} for {len(refiners)}")
+    if len({(refiner.window, refiner.step) for refiner in refiners}) > 1:
+        raise ValueError("the refiners' windows and steps differ")
+    if cameras.size and not (0 <= cameras.min() and cameras.max() < len(refiners)):
+        raise ValueError(f"cameras must be in 0..{len(refiners) - 1}")
+    out, area, _, todo = _look(refiners, images, centres, cameras, markers, limit)
+    for _ in range(LOOKS - 1):
+        if todo.size == 0:
+            break
+        out[todo], area[todo], cut, _ = _look(refiners, images, out[todo], cameras[todo], markers[todo], limit[todo])
+        todo = todo[cut]
+    return out, area
+
+
+def _look(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: FloatArray,
+          cameras: npt.NDArray[np.intp], markers: npt.NDArray[np.intp],
+          limit: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+    """:func:`refine_views` in one window each; also the rows whose blob runs out of its window,
+    and of those the ones whose estimate was beside the blob."""
+    out = centres.copy()
+    area = np.zeros(len(centres))
+    usable = np.stack([refiner.usable for refiner in refiners])
+    todo = np.flatnonzero(np.isfinite(centres).all(axis=1) & usable[cameras, markers])
+    if todo.size == 0:
+        return out, area, todo, todo
+    cams = cameras[todo]
+    h, w = np.array([img.shape[:2] for img in images])[cams].T  # each window's image size
+    r, step = refiners[0].window, refiners[0].step
+    full = 2 * r  # window side in image pixels, sampled every ``step``
+    size = full // step
+    # Window origins, clipped so every window lies inside the image.
+    x0 = np.minimum(np.maximum(np.floor(centres[todo, 0]).astype(int) - r, 0), np.maximum(w - full, 0))
+    y0 = np.minimum(np.maximum(np.floor(centres[todo, 1]).astype(int) - r, 0), np.maximum(h - full, 0))
+    tiles = np.stack([images[c][y:y + full:step, x:x + full:step]
+                      for c, x, y in zip(cams.tolist(), x0.tolist(), y0.tolist())])
+    if tiles.shape[1:3] != (size, size):  # an image smaller than one window
+        return out, area, todo[:0], todo[:0]
+    hsv = cv2.cvtColor(tiles.reshape(-1, size, 3), cv2.COLOR_BGR2HSV).reshape(tiles.shape)
+    m = markers[todo]
+    # The tiles' masks stacked, each followed by an empty row, so one morphology pass
+    # treats every tile apart.
+    masks = np.zeros((len(todo), size + 1, size), np.uint8)
+    for t, (c, mk) in enumerate(zip(cams.tolist(), m.tolist())):
+        refiners[c]._mask(hsv[t], mk, out=masks[t, :size])
+    # Each blob's core (what :func:`blob_centre` circles): its pixels of nearly the marker's
+    # saturation, without lines and specks one sample thin (noise, the edge of clutter).
+    core = masks.copy()
+    core[:, :size] &= (hsv[..., 1] >= np.stack([refiner.core_saturation for refiner in refiners])[cams, m][:, None, None]).view(np.uint8)
+    flat = core.reshape(-1, size)
+    core = cv2.dilate(cv2.erode(flat, _CORE, anchor=(0, 0)), _CORE, anchor=(1, 1)).reshape(masks.shape)
+    # Each tile's blob: the one under the estimate (filled from it), else the nearest
+    # sizeable one (by centroid) in its tile.
+    own = np.zeros(masks.shape, bool)
+    beside = np.zeros(len(todo), bool)  # the estimate is on none of its tile's blobs
+    local = (centres[todo] - np.stack([x0, y0], axis=1) - 0.5) / step  # estimates in tile pixels
+    cells = np.minimum(np.maximum(local.astype(int), 0), size - 1).tolist()  # (col, row), as int() truncates
+    pixel_area = step * step
+    for t, (k, (col, row)) in enumerate(zip(todo.tolist(), cells)):
+        tile = masks[t, :size]
+        if tile[row, col]:
+            pixels = cv2.floodFill(tile, None, (col, row), _FILLED, flags=8)[0]
+            if pixels >= MIN_AREA:
+                np.equal(tile, _FILLED, out=own[t, :size])
+                area[k] = pixels * pixel_area
+            continue
+        n, labels, stats, cents = cv2.connectedComponentsWithStats(tile, connectivity=8)
+        big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
+        if big.size == 0:
+            continue
+        # A ring round the arm, the estimate on the arm inside it: the ring's box holds the
+        # estimate, and its centroid may be farther than a piece of the ring cut off from it.
+        x, y, bw, bh = stats[big, :4].T
+        round_it = big[(x <= col) & (col < x + bw) & (y <= row) & (row < y + bh)]
+        big = round_it if round_it.size else big
+        label = big[int(np.argmin(np.hypot(*(cents[big] - local[t]).T)))]
+        np.equal(labels, label, out=own[t, :size])
+        area[k] = stats[label, cv2.CC_STAT_AREA] * pixel_area
+        beside[t] = True
+    circled = own & (core > 0)
+    # The smallest circle round a set of pixels touches only its convex hull, whose corners
+    # are each the leftmost or rightmost pixel of their row: circle those, two a row.
+    tt, rr = np.nonzero(circled.any(axis=2))
+    ends = np.stack([circled[tt, rr].argmax(axis=1), size - 1 - circled[tt, rr, ::-1].argmax(axis=1)], axis=1)
+    rim = np.stack([ends, np.repeat(rr[:, None], 2, axis=1)], axis=2).reshape(-1, 2).astype(np.float32)
+    bounds = (2 * np.searchsorted(tt, np.arange(len(todo) + 1))).tolist()
+    origins = np.stack([x0, y0], axis=1).tolist()
+    for t in np.flatnonzero(area[todo] > 0).tolist():
+        k = todo[t]
+        lo, hi = bounds[t], bounds[t + 1]
+        if hi > lo:
+            (cx, cy), spread = cv2.minEnclosingCircle(rim[lo:hi])
+            if spread > limit[k] / step:  # wider than one marker: the core's centroid (blob_centre)
+                ys, xs = np.nonzero(circled[t])
+                cx, cy = xs.mean(), ys.mean()
+        else:  # a core too thin for the opening: the whole blob
+            ys, xs = np.nonzero(own[t])
+            cx, cy = blob_centre(xs, ys, limit[k] / step)
+        # A tile pixel i samples image pixel x0 + step * i, whose centre is at + 0.5.
+        ox, oy = origins[t]
+        out[k, 0], out[k, 1] = cx * step + 0.5 + ox, cy * step + 0.5 + oy
+    # A blob that runs out of its window (where that is not the image's edge).
+    cut = (own[:, 0].any(axis=1) & (y0 > 0)) | (own[:, size - 1].any(axis=1) & (y0 + full < h))
+    cut |= (own[:, :size, 0].any(axis=1) & (x0 > 0)) | (own[:, :size, size - 1].any(axis=1) & (x0 + full < w))
+    return out, area, todo[cut], todo[cut & beside]

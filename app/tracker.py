@@ -78,7 +78,7 @@ from .lighting import TOLERANCE as LIGHT_TOLERANCE
 from .lighting import LightingGain
 from .markers import MARKERS
 from .particle import ParticleBank
-from .refine import BlobRefiner
+from .refine import BlobRefiner, refine_views
 from .types import BoolArray, FloatArray, Image
 
 __all__ = ["Tracker", "TrackState", "TrackingError"]
@@ -227,6 +227,7 @@ class Tracker:
         self.rng = np.random.default_rng(seed)
         k = self.n_cameras * N_MARKERS
         self.marker_of = np.tile(np.arange(N_MARKERS), self.n_cameras)  # (K,)
+        self._camera_of = np.repeat(np.arange(self.n_cameras), N_MARKERS)  # (K,)
         self._all = np.arange(k)
         # Pairs of filters of one camera whose markers share a colour.
         pairs = [(c * N_MARKERS + i, c * N_MARKERS + j)
@@ -298,10 +299,8 @@ class Tracker:
         self.clutter = StaticClutter(self.model, imgs, found.reshape(self.n_cameras, N_MARKERS, 2))
         self.light = LightingGain(imgs)
         self._light_models(self.light.gain.copy())
-        for c, img in enumerate(imgs):
-            sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
-            _, area = self._refiners[c].refine(img, found[sl], self.marker_of[sl])
-            self._tpose_area[sl] = np.where(area > 0, area, np.nan)
+        _, area = refine_views(self._refiners, imgs, found, self._camera_of, self.marker_of)
+        self._tpose_area[:] = np.where(area > 0, area, np.nan)
 
     def _light_models(self, gains: FloatArray) -> None:
         """Each camera's colour model (and what is built on it) lit by its gain."""
@@ -502,13 +501,8 @@ class Tracker:
         before = self.points.copy()
         self.behind[:] = False
         widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)  # no T-pose blob: no limit
-        area = np.zeros(len(self.points))
-        usable = np.zeros(len(self.points), bool)
-        for c, img in enumerate(imgs):
-            sl = slice(c * N_MARKERS, (c + 1) * N_MARKERS)
-            self.points[sl], area[sl] = self._refiners[c].refine(img, self.points[sl], self.marker_of[sl],
-                                                                 widest[sl])
-            usable[sl] = self._refiners[c].usable[self.marker_of[sl]]
+        self.points[:], area = refine_views(self._refiners, imgs, self.points, self._camera_of, self.marker_of, widest)
+        usable = np.concatenate([refiner.usable for refiner in self._refiners])
         with np.errstate(invalid="ignore"):
             self.shown[:] = np.where(usable & ~self.lost, area / self._tpose_area, np.nan)
         # A blob with no same-coloured marker near it is its band's alone: how large it looks.

@@ -7,7 +7,7 @@ import pytest
 from armcap.colour import ColourModel
 from armcap.markers import INDEX, REFERENCE_COLOURS, parse_colour
 from armcap import refine
-from armcap.refine import BlobRefiner, blob_centre
+from armcap.refine import BlobRefiner, blob_centre, refine_views
 
 COLOURS = {k: parse_colour(v) for k, v in REFERENCE_COLOURS.items()}
 
@@ -53,6 +53,26 @@ def test_window_at_the_border_and_missing_estimates(refiner):
     assert abs(out[0, 0] - 5.5) < 0.5 < abs(xs.mean() + 0.5 - 5.5)  # the circle, nearer than the centroid
     assert out[0, 1] == pytest.approx(50.5, abs=0.3)
     assert np.isnan(out[1]).all() and area[1] == 0
+
+
+def test_refine_views_refines_each_camera_in_its_own_image(refiner):
+    left, right = np.full((120, 160, 3), 60, np.uint8), np.full((100, 140, 3), 60, np.uint8)
+    cv2.circle(left, (40, 60), 12, COLOURS["left_hand"][::-1], -1)
+    cv2.circle(right, (100, 30), 12, COLOURS["left_hand"][::-1], -1)
+    cv2.circle(right, (20, 70), 9, COLOURS["right_elbow"][::-1], -1)
+    lit = BlobRefiner(ColourModel(COLOURS).lit(np.array([1.0, 1.0, 1.0])))
+    est = np.array([[44.0, 57.0], [97.0, 33.0], [23.0, 68.0], [np.nan, np.nan]])
+    markers = [INDEX["left_hand"], INDEX["left_hand"], INDEX["right_elbow"], INDEX["right_elbow"]]
+    out, area = refine_views([refiner, lit], [left, right], est, [0, 1, 1, 1], markers)
+    np.testing.assert_allclose(out[:3], [[40.5, 60.5], [100.5, 30.5], [20.5, 70.5]], atol=0.3)
+    assert np.isnan(out[3]).all() and area[3] == 0
+    alone = [refiner.refine(left, est[:1], markers[:1]), lit.refine(right, est[1:], markers[1:])]
+    np.testing.assert_array_equal(out, np.concatenate([o for o, _ in alone]))
+    np.testing.assert_array_equal(area, np.concatenate([a for _, a in alone]))
+    with pytest.raises(ValueError, match="cameras must be in 0..1"):
+        refine_views([refiner, lit], [left, right], est, [0, 1, 2, 1], markers)
+    with pytest.raises(ValueError, match="one image per refiner"):
+        refine_views([refiner, lit], [left], est, [0, 1, 1, 1], markers)
 
 
 def band_behind_an_arm(image, centre, rgb):
