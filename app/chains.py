@@ -212,6 +212,30 @@ def misfit(marker: int, candidates: npt.ArrayLike, position: npt.ArrayLike, leng
     return total / count if count else np.full(len(x), np.nan)
 
 
+def misfits(position: npt.ArrayLike, lengths: npt.ArrayLike) -> FloatArray:
+    """Each marker's :func:`misfit` where it is: all six from one pass over the segments.
+
+    Args:
+        position : (6, 3) float, the markers (nan = unknown).
+        lengths : (5,) float, :data:`SEGMENTS` lengths.
+
+    Returns:
+        (6,) float, nan where a marker or all its neighbours are unknown.
+    """
+    pos = np.asarray(position, dtype=np.float64)
+    check_shape(pos, (6, 3), "position")
+    ends = np.array(SEGMENTS)
+    off = np.abs(np.linalg.norm(pos[ends[:, 0]] - pos[ends[:, 1]], axis=1) - np.asarray(lengths, dtype=np.float64))
+    known = np.isfinite(pos).all(axis=1).tolist()
+    total, count = [0.0] * 6, [0] * 6
+    for (a, b), d in zip(SEGMENTS, off.tolist()):  # in order, as misfit() adds them
+        for m, other in ((a, b), (b, a)):
+            if known[other]:
+                total[m] += d
+                count[m] += 1
+    return np.array([t / n if n else np.nan for t, n in zip(total, count)])
+
+
 def implausible(position: npt.ArrayLike, lengths: npt.ArrayLike, tolerance: float = BROKEN) -> npt.NDArray[np.bool_]:
     """The markers whose 3D positions break the body: a filter on something else in both cameras.
 

@@ -28,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .calibration.triangulate import depth_all, project_all, triangulate
-from .chains import NOMINAL, SEGMENTS, misfit, on_sphere, rays
+from .chains import NOMINAL, SEGMENTS, misfit, misfits, on_sphere, rays
 from .markers import CHAINS
 from .types import FloatArray, check_shape
 
@@ -212,6 +212,7 @@ def find_swaps(
     """
     check_shape(points, (2, None, 2), "points")
     swaps = []
+    fits = None  # each marker's misfit as tracked
     for i, j in pairs:
         seen = np.isfinite(points[:, [i, j], 0])  # (2 cams, 2 markers)
         if not seen.any(axis=1).all():
@@ -220,8 +221,9 @@ def find_swaps(
         if seen.all() and keep.max() < AGREE_PX:
             if current is None:
                 current, _, _ = triangulate(params, points)
-            fit = misfit(i, current[i][None], current, lengths)[0] + misfit(j, current[j][None], current, lengths)[0]
-            if not fit > 2 * MISFIT:
+            if fits is None:
+                fits = misfits(current, lengths)
+            if not fits[i] + fits[j] > 2 * MISFIT:
                 continue
         if current is None:
             current, _, _ = triangulate(params, points)

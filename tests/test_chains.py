@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from armcap.calibration.triangulate import project_all
-from armcap.chains import NOMINAL, SEGMENTS, SegmentLengths, implausible, on_sphere, place_single_view, rays
+from armcap.chains import (NOMINAL, SEGMENTS, SegmentLengths, implausible, misfit, misfits, on_sphere,
+                           place_single_view, rays)
 
 #: A performer bending both arms: right_hand .. left_hand, body units.
 BODY = np.array([[-60.0, -40.0, 90.0], [-70.0, -50.0, 20.0], [-50.0, 0.0, 0.0],
@@ -104,3 +105,16 @@ def test_a_marker_that_breaks_both_its_segments_is_implausible() -> None:
     assert not implausible(x, lengths).any()
     x[1] = np.nan  # the right elbow unknown: its shoulder keeps one known segment, its hand none
     assert not implausible(x, lengths).any()
+
+
+def test_misfits_are_each_markers_misfit_where_it_is() -> None:
+    pos = BODY.copy()
+    pos[4] = np.nan  # the left elbow unknown
+    got = misfits(pos, NOMINAL)
+    want = [misfit(m, pos[m][None], pos, NOMINAL)[0] for m in range(6)]
+    np.testing.assert_array_equal(got, want)  # the same sums, to the last bit
+    assert np.isnan(got[4]) and np.isnan(got[5])  # unknown; its one neighbour unknown
+    assert got[0] == abs(np.linalg.norm(pos[0] - pos[1]) - 75.0)  # a hand: its forearm
+    assert got[3] == abs(np.linalg.norm(pos[3] - pos[2]) - 100.0)  # the shoulders, the elbow unknown
+    with pytest.raises(ValueError, match="position"):
+        misfits(pos[:5], NOMINAL)
