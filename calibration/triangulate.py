@@ -40,6 +40,7 @@ ERROR_SCALE_PX = 4.0
 #: Smallest |R_ii| / max |R_jj| of the QR factor accepted as a solvable
 #: system (rays that are parallel, e.g. a point on the camera baseline).
 _SINGULAR = 1e-10
+_TINY = np.finfo(float).tiny
 
 
 def _check(params: npt.ArrayLike, image: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
@@ -143,22 +144,27 @@ def triangulate(
     w_seen = seen[:, ok].T.astype(np.float64)  # (k, c)
     weight = w_seen
     for _ in range(max(int(refine), 0) + 1):
-        sw = s * np.repeat(weight, 2, axis=1)[..., None]  # each camera's two rows weighted
+        rows = np.repeat(weight, 2, axis=1)[..., None]  # each camera's two rows weighted
+        sw = s * rows
         st = sw.transpose(0, 2, 1)
         a = st @ sw  # (k, 3, 3): the weighted system's normal matrix
         # Parallel rays (a point on the baseline) leave it singular: eigenvalue ratio ~ below 1e-20.
         scale = np.trace(a, axis1=1, axis2=2) / 3.0
-        solvable = np.linalg.det(a) > _SINGULAR**2 * np.maximum(scale, np.finfo(float).tiny) ** 3
-        a[~solvable] = np.eye(3)
-        x = np.linalg.solve(a, st @ (q * np.repeat(weight, 2, axis=1)[..., None]))[..., 0]
-        x[~solvable] = np.nan
+        solvable = np.linalg.det(a) > _SINGULAR**2 * np.maximum(scale, _TINY) ** 3
+        singular = not solvable.all()
+        if singular:
+            a[~solvable] = np.eye(3)
+        x = np.linalg.solve(a, st @ (q * rows))[..., 0]
+        if singular:
+            x[~solvable] = np.nan
         depth = x @ pm[:, 2, :3].T + pm[:, 2, 3]  # (k, c): p9 X + p10 Y + p11 Z + 1
         with np.errstate(divide="ignore", invalid="ignore"):
             weight = np.where(np.isfinite(depth), w_seen / np.maximum(np.abs(depth), 1e-12), w_seen)
     w_seen = w_seen.T  # (c, k)
     out[ok] = x
-    with np.errstate(invalid="ignore"):
-        d2 = np.sum((project_all(p, x) - xy) ** 2, axis=2)  # (c, k)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = np.einsum("cij,mj->cmi", pm[:, :, :3], x) + pm[:, None, :, 3]  # project_all, its matrices made
+        d2 = np.sum((h[..., :2] / h[..., 2:] - xy) ** 2, axis=2)  # (c, k)
         err[ok] = np.sqrt(np.sum(d2 * w_seen, axis=0) / w_seen.sum(axis=0))
     return out, err, views
 
