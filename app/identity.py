@@ -265,18 +265,16 @@ def nearer_twins(params: FloatArray, points: FloatArray, position: FloatArray,
     """
     check_shape(points, (len(params), None, 2), "points")
     check_shape(position, (points.shape[1], 3), "position")
+    live = np.isfinite(points).all(axis=2).tolist()  # (c, 6)
+    known = np.isfinite(position).all(axis=1).tolist()  # (6,): its projections are finite
+    views = [(c, a, b) for i, j in pairs for a, b in ((i, j), (j, i)) for c in range(len(params))
+             if live[c][a] and known[b] and not live[c][b]]  # a seen where its twin, placed, is lost
+    if not views:
+        return []
     proj = project_all(params, position)  # (c, 6, 2)
     depth = depth_all(params, position).T  # (6, c)
-    out = []
-    for i, j in pairs:
-        for a, b in ((i, j), (j, i)):
-            for c in range(len(params)):
-                view, twin = points[c, a], proj[c, b]
-                if not (np.isfinite(view).all() and np.isfinite(twin).all()) or np.isfinite(points[c, b]).all():
-                    continue
-                if np.hypot(*(view - twin)) < radius and depth[b, c] < (1.0 - margin) * depth[a, c]:
-                    out.append((c, a, b))
-    return out
+    return [(c, a, b) for c, a, b in views
+            if np.hypot(*(points[c, a] - proj[c, b])) < radius and depth[b, c] < (1.0 - margin) * depth[a, c]]
 
 
 def wrong_views(
