@@ -500,7 +500,8 @@ class Tracker:
         """
         before = self.points.copy()
         self.behind[:] = False
-        widest = np.nan_to_num(WIDEST * np.sqrt(self._tpose_area), nan=np.inf)  # no T-pose blob: no limit
+        widest = WIDEST * np.sqrt(self._tpose_area)
+        widest[np.isnan(widest)] = np.inf  # no T-pose blob: no limit
         self.points[:], area = refine_views(self._refiners, imgs, self.points, self._camera_of, self.marker_of, widest)
         usable = np.concatenate([refiner.usable for refiner in self._refiners])
         with np.errstate(invalid="ignore"):
