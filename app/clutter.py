@@ -68,6 +68,7 @@ class StaticClutter:
         self._found_at = [self._coloured(model, img) for img in self._tpose]  # in the T-pose light
         self._scanned_at = np.ones((len(self._tpose), 3))  # the gain each camera was last scanned at
         self._buffers: dict[int, Image] = {}
+        self._lit: dict[int, tuple[tuple[float, ...], list[Image], list[Image]]] = {}  # camera: (gain, refs, lit refs)
         self.boxes: list[list[tuple[int, int, int, int]]] = [[] for _ in self._tpose]
         self._masks: list[list[npt.NDArray[np.uint8]]] = [[] for _ in self._tpose]  # 255 on the clutter
         self._reference: list[list[Image]] = [[] for _ in self._tpose]
@@ -132,6 +133,18 @@ class StaticClutter:
         self.boxes[camera], self._masks[camera], self._reference[camera] = boxes, masks, refs
         self._greys[camera] = [np.full_like(ref, GREY_PIXEL) for ref in refs]
 
+    def _lit_reference(self, camera: int, gains: FloatArray | None) -> list[Image]:
+        """Camera ``camera``'s clutter as its T-pose image showed it, in the light of ``gains``
+        (kept for the last gain: it changes only when the tracker lights its models anew)."""
+        g = None if gains is None or np.all(gains[camera] == 1.0) else tuple(np.asarray(gains[camera], float).tolist())
+        if g is None:
+            return self._reference[camera]
+        kept = self._lit.get(camera)
+        if kept is None or kept[0] != g or kept[1] is not self._reference[camera]:
+            kept = self._lit[camera] = (g, self._reference[camera],
+                                        [cv2.multiply(ref, g + (0.0,)) for ref in self._reference[camera]])
+        return kept[2]
+
     def remove(self, images: Sequence[Image], gains: FloatArray | None = None,
                in_place: bool = False) -> list[Image]:
         """Grey out the clutter that still looks as it did in the T-pose.
@@ -159,12 +172,10 @@ class StaticClutter:
                     buf = self._buffers[c] = np.empty_like(img)
                 np.copyto(buf, img)  # into a kept buffer: the caller's frame stays as it was
                 img = buf
-            g = None if gains is None or np.all(gains[c] == 1.0) else np.asarray(gains[c], dtype=np.float64)
-            for (x0, y0, x1, y1), mask, ref, grey in zip(self.boxes[c], self._masks[c], self._reference[c],
+            for (x0, y0, x1, y1), mask, ref, grey in zip(self.boxes[c], self._masks[c], self._lit_reference(c, gains),
                                                          self._greys[c]):
                 sub = img[y0:y1, x0:x1]
-                now_ref = ref if g is None else cv2.multiply(ref, tuple(g) + (0.0,))
-                still = cv2.inRange(cv2.absdiff(sub, now_ref), _ZERO, _TOLERANCE)  # every channel within
+                still = cv2.inRange(cv2.absdiff(sub, ref), _ZERO, _TOLERANCE)  # every channel within
                 cv2.copyTo(grey, cv2.bitwise_and(still, mask), sub)
             out.append(img)
         return out
