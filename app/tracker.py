@@ -751,7 +751,12 @@ class Tracker:
         Recovery's search leaves the blob they share to the twin's filter (:meth:`_claimed`), so
         a band whose filter was lost beside its twin was not found again until it came out: in
         crossing seed 0, the left shoulder band in the right camera, its filter lost where the
-        hidden right elbow's slid onto it, was null for 8 frames in view."""
+        hidden right elbow's slid onto it, was null for 8 frames in view.
+
+        The twin's estimate goes to its disc's centre, as in :meth:`_refine`: its particles,
+        pulled toward this band, put it within :data:`OCCUPIED_MARGIN` of this filter's, and
+        :meth:`_fix_duplicates` lost this one again (crossing seed 8: the left shoulder in the
+        left camera, for 22 frames)."""
         cam, m = divmod(k, N_MARKERS)
         if not np.all(np.isfinite(self.last[k])):
             return False
@@ -762,6 +767,7 @@ class Tracker:
             rest = self._shows_behind(imgs[cam], k, j, self.last[k])
             if rest is not None and not np.hypot(*(rest[0] - self.hints[k])) > HINT_SEARCH:  # no hint: nan
                 self._require().reseed([k], rest[0][None], max(2.0, float(np.sqrt(rest[1] / np.pi))))
+                self.points[j] = rest[2]
                 return True
         return False
 

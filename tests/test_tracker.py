@@ -628,8 +628,11 @@ def test_a_lost_band_behind_a_nearer_twin_is_reseeded_on_what_shows_of_it() -> N
     for i in range(1, 4):  # the elbow band alone: its size is measured
         tracker.update(frames(far, i))
     images = frames(elbow, 4)
-    tracker.points[le], tracker.last[le], tracker.lost[rs], tracker.last[rs] = elbow, elbow, True, shoulder
+    tracker.last[le], tracker.lost[rs], tracker.last[rs] = elbow, True, shoulder
+    tracker.points[le] = elbow - (4.0, 0.0)  # its particles pulled toward the shoulder's crescent
     assert tracker._seed_behind(images, rs)
+    # The elbow's estimate goes to its disc's centre, as the pair's refinement puts it.
+    np.testing.assert_allclose(tracker.points[le], elbow, atol=1.0)
     ys, xs = np.mgrid[0:480, 0:640] + 0.5
     shows = (np.hypot(xs - shoulder[0], ys - shoulder[1]) < RADII[rs]) & (np.hypot(xs - elbow[0], ys - elbow[1]) > 15.0)
     crescent = np.array([xs[shows].mean(), ys[shows].mean()])  # about (294.4, 300)
