@@ -42,6 +42,12 @@ BATCH = 32
 #: A marker is placed from one view only this many frames after it last had a position, from
 #: two views or placed (that position decides between the ray's two crossings).
 RECENT = 15
+#: A hand or an elbow moves at most this far a frame (body units, a segment's length; the
+#: simulator's punches move a hand up to 35): views that meet farther from where it last was
+#: are on something else. Not the shoulders: they hardly move, and placed from one view
+#: (two spheres' crossing) one can be 100 off, which would turn its next good views away.
+STEP = 75.0
+_STEPPING = np.array([name.endswith(("hand", "elbow")) for name in MARKERS])
 #: Confidence factor of a marker placed from one view (:mod:`armcap.chains`).
 SINGLE_VIEW_CONFIDENCE = 0.5
 
@@ -176,7 +182,8 @@ class Pipeline:
         swapped in one camera are put back (:func:`find_swaps`), a view that
         does not meet the other in 3D is dropped (:func:`wrong_views`), as is
         the worse view (or both) of a marker whose position breaks its segment
-        lengths (:func:`armcap.chains.implausible`) or sits on its
+        lengths (:func:`armcap.chains.implausible`), is a hand or an elbow
+        more than :data:`STEP` a frame from where it was, or sits on its
         same-coloured twin (:func:`crowded_twins`), a marker one camera sees
         is placed on its ray at its chain neighbour's distance
         (:mod:`armcap.chains`; not reported when that view is a sliver of
@@ -222,6 +229,8 @@ class Pipeline:
             if swaps:
                 x, err, _ = triangulate(self.params, points)
         broken = implausible(x, self.lengths.lengths)
+        with np.errstate(invalid="ignore"):  # nan: not known where it was
+            broken |= _STEPPING & (np.linalg.norm(x - self._placed, axis=1) > STEP * (self._placed_age + 1))
         if self._pairs:
             broken |= crowded_twins(x, self._pairs, self.lengths.lengths, state.shown)
         wrong = wrong_views(self.params, points, err, self._previous, self.lengths.lengths, broken=broken,

@@ -61,3 +61,27 @@ def test_a_view_of_a_band_behind_its_twin_is_reported_but_not_triangulated(stere
     np.testing.assert_allclose(state.position[3], BODY[3], atol=1e-6)
     np.testing.assert_allclose(result.image[1, 3], project_all(stereo_dlt, BODY)[1, 3] + (6.0, 0.0))
     assert np.isnan(state.error[3])  # one view: no reprojection error
+
+
+def test_views_that_meet_a_segment_length_from_where_the_elbow_was_are_not_the_elbow(stereo_dlt: np.ndarray) -> None:
+    """Camera 1 sees neither the right hand nor the right shoulder, and its right elbow filter moves
+    onto something on camera 0's ray through the elbow, 150 units nearer camera 0: the two views
+    meet exactly, and no triangulated neighbour tells (:func:`armcap.chains.implausible`). The
+    elbow cannot have moved that far in a frame (:data:`armcap.pipeline.STEP`): camera 1's view
+    is dropped, and the elbow is not reported there."""
+    from armcap.chains import rays
+
+    calibration = Calibration([CameraCalibration(p, (640, 480), 0.0, 20) for p in stereo_dlt], now_iso())
+    pipeline = Pipeline(COLOURS, calibration)
+    for i in range(5):
+        pipeline.solve([_state(stereo_dlt)], [i], [i / 30.0])
+    centres, dirs = rays(stereo_dlt, project_all(stereo_dlt, BODY))
+    toward = centres[0] - BODY[1]
+    wrong = BODY[1] + 150.0 * toward / np.linalg.norm(toward)
+    state = _state(stereo_dlt)
+    for m in (0, 2):  # the hand and the shoulder: camera 0 only
+        state.points[1, m], state.lost[1, m], state.shown[1, m] = np.nan, True, np.nan
+    state.points[1, 1] = project_all(stereo_dlt, wrong[None])[1, 0]
+    pipeline.solve([state], [5], [5 / 30.0])
+    assert state.lost[1, 1] and np.isnan(state.points[1, 1]).all()
+    assert not np.linalg.norm(state.position[1] - wrong) < 100.0  # nan (not placed) passes
