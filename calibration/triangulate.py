@@ -78,8 +78,11 @@ def project_all(params: npt.ArrayLike, points: npt.ArrayLike) -> FloatArray:
     Returns:
         (c, m, 2) float image points.
     """
-    pm = projection_matrices(params)
-    x = np.asarray(points, dtype=np.float64)
+    return _project(projection_matrices(params), np.asarray(points, dtype=np.float64))
+
+
+def _project(pm: FloatArray, x: FloatArray) -> FloatArray:
+    """:func:`project_all` with the (c, 3, 4) matrices already made."""
     h = np.einsum("cij,mj->cmi", pm[:, :, :3], x) + pm[:, None, :, 3]
     with np.errstate(divide="ignore", invalid="ignore"):
         return h[..., :2] / h[..., 2:]
@@ -162,9 +165,8 @@ def triangulate(
             weight = np.where(np.isfinite(depth), w_seen / np.maximum(np.abs(depth), 1e-12), w_seen)
     w_seen = w_seen.T  # (c, k)
     out[ok] = x
-    with np.errstate(divide="ignore", invalid="ignore"):
-        h = np.einsum("cij,mj->cmi", pm[:, :, :3], x) + pm[:, None, :, 3]  # project_all, its matrices made
-        d2 = np.sum((h[..., :2] / h[..., 2:] - xy) ** 2, axis=2)  # (c, k)
+    with np.errstate(invalid="ignore"):
+        d2 = np.sum((_project(pm, x) - xy) ** 2, axis=2)  # (c, k)
         err[ok] = np.sqrt(np.sum(d2 * w_seen, axis=0) / w_seen.sum(axis=0))
     return out, err, views
 

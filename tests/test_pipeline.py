@@ -75,7 +75,7 @@ def test_views_that_meet_a_segment_length_from_where_the_elbow_was_are_not_the_e
     pipeline = Pipeline(COLOURS, calibration)
     for i in range(5):
         pipeline.solve([_state(stereo_dlt)], [i], [i / 30.0])
-    centres, dirs = rays(stereo_dlt, project_all(stereo_dlt, BODY))
+    centres, _ = rays(stereo_dlt, project_all(stereo_dlt, BODY))
     toward = centres[0] - BODY[1]
     wrong = BODY[1] + 150.0 * toward / np.linalg.norm(toward)
     state = _state(stereo_dlt)
