@@ -260,7 +260,8 @@ class Pipeline:
         for m in np.flatnonzero(state.lost.all(axis=0)):
             expected[:, m] = self._locate(int(m), x)
         self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
-        self.tracker.depth(shoulders_behind(depth_all(self.params, x), self._pairs))
+        depth = depth_all(self.params, x)
+        self.tracker.depth(depth, shoulders_behind(depth, self._pairs))
         # A marker placed from a sliver of its band guides the tracker, but is not reported:
         # the bones hold it (:mod:`armcap.hold`).
         rough = placed_on_slivers(placed, points, state.shown)

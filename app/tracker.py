@@ -242,6 +242,7 @@ class Tracker:
         self.shown: FloatArray = np.full(k, np.nan)  # blob area against the T-pose's
         self._touching = np.zeros(k, bool)  # split from a same-coloured twin's blob this frame
         self._depth: FloatArray = np.full(k, np.nan)  # each marker's depth in each camera (any scale)
+        self._order: FloatArray = np.full(k, np.nan)  # the depths that say which of two is in front
         self._tpose_area: FloatArray = np.full(k, np.nan)
         self._tpose_depth: FloatArray = np.full(k, np.nan)  # the first depths told after start
         self._alone_radius: FloatArray = np.full(k, np.nan)  # disc radius of its blob last seen alone, at T-pose depth
@@ -819,9 +820,9 @@ class Tracker:
         return centres[own]
 
     def _farther(self, ka: npt.ArrayLike, kb: npt.ArrayLike) -> BoolArray:
-        """Whether filter ``ka``'s marker is behind filter ``kb``'s in their camera (:meth:`depth`;
-        elementwise; False where either depth is unknown)."""
-        return self._depth[ka] > self._depth[kb] / (1.0 - FRONT_MARGIN)  # nan: False
+        """Whether filter ``ka``'s marker is behind filter ``kb``'s in their camera (:meth:`depth`'s
+        order; elementwise; False where either is unknown)."""
+        return self._order[ka] > self._order[kb] / (1.0 - FRONT_MARGIN)  # nan: False
 
     def _behind(self, ka: int, kb: int) -> int:
         """Which of two filters' markers is behind the other in their camera (:meth:`depth`), -1 if not known."""
@@ -886,16 +887,34 @@ class Tracker:
         """
         return self._blobs(camera, self._images[camera], marker, None, WIDE_STEP)[0]
 
-    def depth(self, depth: FloatArray) -> None:
+    def depth(self, depth: FloatArray, order: FloatArray | None = None) -> None:
         """How far each marker is from each camera (any positive scale per camera), e.g. from
         its 3D position: of two same-coloured markers, which one hides the other (:meth:`_exclude`).
         The first depths told after :meth:`start` are taken for the T-pose's: a band looks as many
         times larger as it is nearer than then.
 
+        ``order``, where given, says instead which of two markers is in front, e.g. a shoulder
+        put behind the other arm's same-coloured marker (:func:`armcap.identity.shoulders_behind`).
+        It leaves a band's size to its depth: taken for the T-pose's, that rule put each
+        shoulder of the benchmark's sessions 10-15% farther than it was, and the shoulder, once
+        the rule no longer held it back, was expected to look as much larger than it did (a fifth
+        to a third more of its band to show behind its twin).
+
         Args:
             depth : (c, 6) float, nan = unknown.
+            order : (c, 6) float or None (the depths), nan = unknown.
+
+        Raises:
+            ValueError: on arrays that are not (c, 6).
         """
-        self._depth[:] = np.asarray(depth, dtype=np.float64).reshape(-1)
+        k = self._depth.size
+        given = np.asarray(depth, dtype=np.float64)
+        ranks = given if order is None else np.asarray(order, dtype=np.float64)
+        for name, a in (("depth", given), ("order", ranks)):
+            if a.size != k:
+                raise ValueError(f"{name}: expected ({self.n_cameras}, {N_MARKERS}), got {a.shape}")
+        self._depth[:] = given.reshape(-1)
+        self._order[:] = ranks.reshape(-1)
         unset = np.isnan(self._tpose_depth)
         self._tpose_depth[unset] = self._depth[unset]
 

@@ -641,3 +641,54 @@ def test_a_lost_band_behind_a_nearer_twin_is_reseeded_on_what_shows_of_it() -> N
     images = frames(shoulder + (6.0, 0.0), 5)
     tracker.points[le] = tracker.last[le] = shoulder + (6.0, 0.0)
     assert not tracker._seed_behind(images, rs)
+
+
+def test_a_shoulder_put_behind_its_twin_for_order_keeps_the_size_of_its_depth() -> None:
+    """The pink shoulder band (radius 12) behind the nearer pink elbow band (radius 15), 16 px apart:
+    0.63 of its disc shows.
+
+    In the T-pose the 3D puts the shoulder behind the other arm's elbow for order (30% farther,
+    :func:`armcap.identity.shoulders_behind`), where its depth is the elbow's. Told that as the
+    shoulder's depth, the tracker takes its T-pose depth 30% too far, expects the band 1.3 times
+    the size it is, and finds too little of it beside the elbow's (0.45 of a disc 1.69 times
+    its own). Told apart (:meth:`Tracker.depth`), the band is reseeded on what shows of it."""
+    rs, le = 2, 4
+    scene = Scene(11)
+    pink = COLOURS[MARKERS[rs]][::-1]
+    shoulder, elbow, far = np.array([300.0, 300.0]), np.array([316.0, 300.0]), np.array([390.0, 300.0])
+
+    def frames(at: np.ndarray, i: int) -> list[np.ndarray]:
+        out = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
+        for img in out:
+            disc(img, shoulder, RADII[rs], pink)
+            disc(img, at, 15, pink)  # drawn after: in front
+        return out
+
+    tpose, now = np.ones((2, 6)), np.ones((2, 6))
+    now[:, le] = 0.95
+    tpose_order = tpose.copy()
+    tpose_order[:, rs] = 1.3
+    found = []
+    for told in ([(tpose, tpose_order), (now, now)], [(tpose_order,), (now,)]):
+        tracker = Tracker(COLOURS, n_cameras=2, seed=11)
+        tracker.start(scene.frame(0))
+        for args in told:
+            tracker.depth(*args)
+        for cam in range(2):
+            tracker.reseed(cam, rs, shoulder, spread=2.0)
+            tracker.reseed(cam, le, far, spread=2.0)
+        for i in range(1, 4):  # the elbow band alone: its size is measured
+            tracker.update(frames(far, i))
+        images = frames(elbow, 4)
+        tracker.last[le], tracker.lost[rs], tracker.last[rs] = elbow, True, shoulder
+        tracker.points[le] = elbow
+        found.append(tracker._seed_behind(images, rs))
+    assert found == [True, False]
+
+
+def test_depths_of_the_wrong_shape_are_refused() -> None:
+    tracker = Tracker(COLOURS, n_cameras=2)
+    with pytest.raises(ValueError, match="order"):
+        tracker.depth(np.ones((2, 6)), np.ones((1, 6)))
+    with pytest.raises(ValueError, match="depth"):
+        tracker.depth(np.ones(6))
