@@ -38,6 +38,14 @@ the `slow` scenario went from 0.71 to 0.44 ms (timed ad hoc over 400 calls
 captured from `armcap process`); both cameras' windows in one call instead
 of one call each, 1.52 to 1.10 ms a frame pair (302 frame pairs' calls).
 
+A band seen end on is a ring round the arm, and where its shaded side
+fades it falls apart into pieces, the arm between them: given each
+marker's outline (:func:`refine_views`), the blob takes the other pieces of
+its core that fit with it in that circle (at least a quarter its size
+each, not the specks and thin lines of a blend of colours at an edge). On
+the simulator's lighting scenario, the left elbow band under the dim light
+sat 12-13 px off for 60 frames on one side of its ring (seed 1).
+
 Two same-coloured bands that touch in the image make one blob, whose
 centre is neither's: :meth:`BlobRefiner.shared` tells whether two estimates
 are on one blob, :meth:`BlobRefiner.split` gives each its own side, and
@@ -71,6 +79,11 @@ MIN_REFERENCE_SATURATION = 60.0
 STEP = 1
 #: Windows looked in at most for an estimate beside its blob, which runs out of the first.
 LOOKS = 3
+#: A blob under an estimate of less than this share of its marker's outline's disc takes the
+#: other pieces of its colour that fit in that outline (:func:`refine_views`) ...
+RING_SHOWN = 0.7
+#: ... of at least this fraction of the blob's pixels each.
+RING_PIECE = 0.25
 #: A blob of fewer samples than this leaves the estimate as it is.
 MIN_AREA = 4
 #: A blob's circle is taken round its pixels of at least this fraction of the marker's saturation
@@ -342,9 +355,38 @@ class BlobRefiner:
         return np.array([x[outside].mean(), y[outside].mean()]), float(outside.sum() * step * step), f
 
 
+def _pieces(tile: Image, own: npt.NDArray[np.bool_], pixels: int, radius: float) -> int:
+    """Add to a tile's blob ``own`` (in place; ``pixels`` of them) the other pieces of the tile's
+    core ``tile`` (the pixels :func:`blob_centre` circles: no specks, no lines one sample thin)
+    of :data:`RING_PIECE` its size or more that fit with it in one circle of ``radius`` (tile
+    pixels), nearest first; the pixels added."""
+    others = (tile > 0) & ~own
+    least = max(MIN_AREA, RING_PIECE * pixels)
+    if np.count_nonzero(others) < least:
+        return 0
+    n, labels, stats, cents = cv2.connectedComponentsWithStats(others.view(np.uint8), connectivity=8)
+    big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= least) + 1
+    if big.size == 0:
+        return 0
+    ys, xs = np.nonzero(own)
+    pts = np.stack([xs, ys], axis=1).astype(np.float32)
+    (cx, cy), _ = cv2.minEnclosingCircle(pts)
+    added = 0
+    for label in big[np.argsort(np.hypot(cents[big, 0] - cx, cents[big, 1] - cy))].tolist():
+        piece = labels == label
+        py, px = np.nonzero(piece)
+        both = np.concatenate([pts, np.stack([px, py], axis=1).astype(np.float32)])
+        if cv2.minEnclosingCircle(both)[1] <= radius:
+            own |= piece
+            pts = both
+            added += int(stats[label, cv2.CC_STAT_AREA])
+    return added
+
+
 def refine_views(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: npt.ArrayLike,
                  cameras: npt.ArrayLike, markers: npt.ArrayLike,
-                 radius: npt.ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
+                 radius: npt.ArrayLike | None = None,
+                 outline: npt.ArrayLike | None = None) -> tuple[FloatArray, FloatArray]:
     """Refined centres of estimates in several cameras, all windows at once.
 
     An estimate beside its blob (on none of its window's blobs), whose
@@ -360,6 +402,11 @@ def refine_views(refiners: Sequence[BlobRefiner], images: Sequence[Image], centr
         markers : (k,) int, the marker of each estimate.
         radius : (k,) float, the widest circle (px) each marker can
             make (:func:`blob_centre`), or None for no limit.
+        outline : (k,) float, the radius (px) of each marker's outline, or
+            None: other pieces of its colour that fit in one such circle with
+            the blob under the estimate are the marker's too (a band seen
+            end on, the arm through it, in two pieces where its shaded side
+            has faded).
 
     Returns:
         refined : (k, 2) float, the blob's centre (:func:`blob_centre`), or the
@@ -377,24 +424,27 @@ def refine_views(refiners: Sequence[BlobRefiner], images: Sequence[Image], centr
     check_shape(markers, (len(centres),), "markers")
     limit = np.full(len(centres), np.inf) if radius is None else np.asarray(radius, dtype=np.float64)
     check_shape(limit, (len(centres),), "radius")
+    ring = np.full(len(centres), np.nan) if outline is None else np.asarray(outline, dtype=np.float64)
+    check_shape(ring, (len(centres),), "outline")
     if len(refiners) != len(images):
         raise ValueError(f"need one image per refiner, got {len(images)} for {len(refiners)}")
     if len({(refiner.window, refiner.step) for refiner in refiners}) > 1:
         raise ValueError("the refiners' windows and steps differ")
     if cameras.size and not (0 <= cameras.min() and cameras.max() < len(refiners)):
         raise ValueError(f"cameras must be in 0..{len(refiners) - 1}")
-    out, area, _, todo = _look(refiners, images, centres, cameras, markers, limit)
+    out, area, _, todo = _look(refiners, images, centres, cameras, markers, limit, ring)
     for _ in range(LOOKS - 1):
         if todo.size == 0:
             break
-        out[todo], area[todo], cut, _ = _look(refiners, images, out[todo], cameras[todo], markers[todo], limit[todo])
+        out[todo], area[todo], cut, _ = _look(refiners, images, out[todo], cameras[todo], markers[todo], limit[todo],
+                                              ring[todo])
         todo = todo[cut]
     return out, area
 
 
 def _look(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: FloatArray,
           cameras: npt.NDArray[np.intp], markers: npt.NDArray[np.intp],
-          limit: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.intp], npt.NDArray[np.intp]]:
+          limit: FloatArray, ring: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.intp], npt.NDArray[np.intp]]:
     """:func:`refine_views` in one window each; also the rows whose blob runs out of its window,
     and of those the ones whose estimate was beside the blob."""
     out = centres.copy()
@@ -441,6 +491,8 @@ def _look(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: Flo
             pixels = cv2.floodFill(tile, None, (col, row), _FILLED, flags=8)[0]
             if pixels >= MIN_AREA:
                 np.equal(tile, _FILLED, out=own[t, :size])
+                if pixels * pixel_area < RING_SHOWN * np.pi * ring[k] ** 2:  # nan: False
+                    pixels += _pieces(core[t, :size], own[t, :size], pixels, ring[k] / step)
                 area[k] = pixels * pixel_area
             continue
         n, labels, stats, cents = cv2.connectedComponentsWithStats(tile, connectivity=8)
@@ -454,7 +506,10 @@ def _look(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: Flo
         big = round_it if round_it.size else big
         label = big[int(np.argmin(np.hypot(*(cents[big] - local[t]).T)))]
         np.equal(labels, label, out=own[t, :size])
-        area[k] = stats[label, cv2.CC_STAT_AREA] * pixel_area
+        pixels = int(stats[label, cv2.CC_STAT_AREA])
+        if pixels * pixel_area < RING_SHOWN * np.pi * ring[k] ** 2:  # nan: False
+            pixels += _pieces(core[t, :size], own[t, :size], pixels, ring[k] / step)
+        area[k] = pixels * pixel_area
         beside[t] = True
     circled = own & (core > 0)
     # The smallest circle round a set of pixels touches only its convex hull, whose corners

@@ -131,6 +131,15 @@ OFF_BLOB_FRAMES = 3
 SHADED_SHOWN = 0.25
 #: Eq. 2 distance of the pixels of a blob that recovery reseeds on.
 RECOVER_DISTANCE = 40.0
+#: What shows of a band behind its same-coloured twin's is centred at least this many times the
+#: front band's radius from the front band's centre: where 0.45 of a band up to 1.17 times the front
+#: band's radius shows beside it, 1.08 times or more (discs, computed). Nearer, it is the
+#: front band's own rim, the band turned toward the camera and larger than its disc: crossing
+#: seed 18 reported the hidden left shoulder there for 16 frames, seed 5 the right for 11.
+FRONT_RIM = 0.8
+#: A band's outline is at most this many times its T-pose radius (a disc of its T-pose blob's
+#: area): seen end on, a ring round the arm is a circle as wide as the arm and the band.
+OUTLINE = 1.6
 
 
 def _box(centre: FloatArray, half: int) -> tuple[int, int, int, int]:
@@ -471,6 +480,13 @@ class Tracker:
     def _refine(self, imgs: list[Image], good: npt.NDArray[np.intp]) -> None:
         """Move every live estimate to its blob's centre (:mod:`armcap.refine`).
 
+        The blob takes the other pieces of its colour that fit with it in the
+        band's outline (:data:`OUTLINE` times its T-pose radius, at its depth
+        now): a band seen end on, the arm through it, whose shaded side has
+        faded, is two pieces, and the blob under the estimate only one side
+        (lighting seed 1: the left elbow band 12-13 px off for 60 frames).
+        Not where a same-coloured marker is near, whose band the pieces may be.
+
         Two same-coloured markers whose bands touch make one blob: both
         estimates would move to its centre, which is neither's. On a blob
         over :data:`MERGED_SHOWN` of a marker's T-pose area (measured in one
@@ -487,11 +503,14 @@ class Tracker:
         (:meth:`depth`), the one behind sees what shows of its band beside
         the front one's: the blob less the front band's disc (its radius as
         last seen alone, at least its T-pose one, at its depth now). While that is at least
-        :data:`BEHIND_SHOWS` of its own disc, and on its side of the front
-        band's centre (not the front band's far rim), it is the estimate, flagged
+        :data:`BEHIND_SHOWS` of its own disc, on its side of the front
+        band's centre (not the front band's far rim) and no rim round the front
+        band (:meth:`_shows_behind`), it is the estimate, flagged
         (:attr:`TrackState.behind`: the shared blob's pull leaves the view
         too biased in depth to triangulate), the front band's estimate goes to
-        its disc's centre (off the pull toward the one behind), and the filter
+        its disc's centre (off the pull toward the one behind) and its particles
+        with it (left where the pull put them, the next frame's estimate starts
+        pulled again), and the filter
         behind is lost when less shows; one that a search has just put there is
         a newcomer, as above.
         The particles follow an estimate that took its own part of a
@@ -503,15 +522,18 @@ class Tracker:
         self.behind[:] = False
         widest = WIDEST * np.sqrt(self._tpose_area)
         widest[np.isnan(widest)] = np.inf  # no T-pose blob: no limit
-        self.points[:], area = refine_views(self._refiners, imgs, self.points, self._camera_of, self.marker_of, widest)
+        # With a same-coloured marker near, the pieces round a blob may be the twin's: no outline.
+        a, b = self._twins
+        near = self._near_twins()
+        outline = OUTLINE * self._tpose_radius * self._depth_scale
+        outline[a[near]] = outline[b[near]] = np.nan
+        self.points[:], area = refine_views(self._refiners, imgs, self.points, self._camera_of, self.marker_of, widest,
+                                            outline)
         usable = np.concatenate([refiner.usable for refiner in self._refiners])
         with np.errstate(invalid="ignore"):
             self.shown[:] = np.where(usable & ~self.lost, area / self._tpose_area, np.nan)
         # A blob with no same-coloured marker near it is its band's alone: how large it looks.
-        where = np.where(self.lost[:, None], self.last, self.points)
-        a, b = self._twins
-        with np.errstate(invalid="ignore"):
-            near = np.hypot(*(where[a] - where[b]).T) < self._refiners[0].window
+        near = self._near_twins()
         alone = ~self.lost & (area > 0)
         alone[a[near]] = alone[b[near]] = False
         self._alone_radius[alone] = np.sqrt(area[alone] / np.pi) / self._depth_scale[alone]
@@ -562,9 +584,10 @@ class Tracker:
                     # the front band's disc. Enough of it is reported, not triangulated.
                     front = ka + kb - back
                     rest = self._shows_behind(imgs[cam], back, front, before[back])
-                    if rest is not None:  # the front band's estimate goes to its disc's centre
+                    if rest is not None:  # the front band's estimate, and its particles, go to its disc's centre
                         self.points[back], self.shown[back], self.behind[back] = rest[0], 0.0, True
                         self.points[front] = rest[2]
+                        self._touching[front] = True
                     else:
                         self.lost[back], self.points[back] = True, np.nan
                 else:  # one blob, too small for both: it is one marker's
@@ -581,13 +604,22 @@ class Tracker:
         bank.state[moved, :, :2] += (self.points[moved] - before[moved]).astype(np.float32)[:, None, :]
         bank.state[off, :, 2:] = 0.0  # what carried it off
 
+    def _near_twins(self) -> BoolArray:
+        """Per pair of same-coloured filters (:attr:`_twins`), whether they are within a refining
+        window of each other (a lost one where it was last)."""
+        where = np.where(self.lost[:, None], self.last, self.points)
+        a, b = self._twins
+        with np.errstate(invalid="ignore"):
+            return np.hypot(*(where[a] - where[b]).T) < self._refiners[0].window
+
     def _shows_behind(self, img: Image, back: int, front: int,
                       near: FloatArray) -> tuple[FloatArray, float, FloatArray] | None:
         """What shows of filter ``back``'s band (estimate ``near``) behind its same-coloured twin
         ``front``'s (:meth:`armcap.refine.BlobRefiner.beside`): the centroid and pixel count of
         the blob less the front band's disc, and the disc's centre; None unless that is at least
         :data:`BEHIND_SHOWS` of ``back``'s disc, on its side of the front band's centre (not the
-        front band's far rim) and within its disc of where it was last.
+        front band's far rim), centred outside :data:`FRONT_RIM` of the disc (not a rim all round
+        a front band that looks larger than its disc), and within its disc of where it was last.
 
         The front band's disc has its radius as last seen alone, at least its T-pose one, at its
         depth now (an elbow band turned toward the camera looks larger than its depth says), and
@@ -598,6 +630,7 @@ class Tracker:
         rest = self._refiners[back // N_MARKERS].beside(img, anchor, float(radius), near, int(self.marker_of[back]))
         if (rest is None or not rest[1] >= BEHIND_SHOWS * self._tpose_area[back] * scale[back] ** 2
                 or not np.dot(rest[0] - rest[2], near - rest[2]) > 0
+                or not np.hypot(*(rest[0] - rest[2])) > FRONT_RIM * radius
                 or not np.hypot(*(rest[0] - self.last[back])) <= self._tpose_radius[back] * scale[back]):
             return None
         return rest

@@ -293,3 +293,42 @@ def test_an_estimate_inside_a_ring_takes_the_ring_not_a_piece_cut_off_it(refiner
     est = np.array([[88.0, 60.0]])  # on the arm, right of centre
     out, area = refiner.refine(img, est, [INDEX["left_elbow"]])
     np.testing.assert_allclose(out[0], (80.5, 60.5), atol=1.0)
+
+
+def ring_in_two(image, centre, rgb):
+    """A band seen end on (20 px out, 13 in, skin inside) with the forearm's skin across it, top to
+    bottom: its left and right sides, apart."""
+    x, y = centre
+    cv2.circle(image, (x, y), 20, rgb[::-1], -1)
+    cv2.circle(image, (x, y), 13, (120, 160, 210), -1)
+    cv2.rectangle(image, (x - 6, y - 22), (x + 6, y + 22), (120, 160, 210), -1)
+
+
+def test_a_ring_in_two_pieces_is_centred_on_its_outline(refiner):
+    img = np.full((120, 160, 3), 70, np.uint8)
+    ring_in_two(img, (80, 60), COLOURS["left_elbow"])
+    est = np.array([[96.0, 60.0]])  # on the right piece
+    alone, one = refiner.refine(img, est, [INDEX["left_elbow"]])
+    assert alone[0, 0] > 86.0  # the right piece's own circle, 8 px off
+    out, area = refine_views([refiner], [img], est, [0], [INDEX["left_elbow"]], outline=[22.0])
+    np.testing.assert_allclose(out[0], (80.5, 60.5), atol=1.0)
+    assert area[0] > 1.8 * one[0]  # both pieces (the window round the estimate cuts the left one's edge)
+
+
+def test_pieces_that_do_not_fit_the_outline_or_are_specks_stay_apart(refiner):
+    img = np.full((120, 200, 3), 70, np.uint8)
+    ring_in_two(img, (80, 60), COLOURS["left_elbow"])
+    pink = COLOURS["left_elbow"][::-1]
+    est = np.array([[96.0, 60.0]])
+    too_small, _ = refine_views([refiner], [img], est, [0], [INDEX["left_elbow"]], outline=[15.0])
+    alone, _ = refiner.refine(img, est, [INDEX["left_elbow"]])
+    np.testing.assert_allclose(too_small, alone)
+    right = np.zeros_like(img)
+    cv2.circle(right, (80, 60), 20, (255, 255, 255), -1)
+    img[:, :80][right[:, :80].any(axis=-1)] = 70  # only the right piece left ...
+    img[57:60, 70:73] = pink  # ... and a speck (9 px) inside its outline
+    cv2.circle(img, (150, 60), 12, pink, -1)  # another band, 50 px away
+    out, area = refine_views([refiner], [img], est, [0], [INDEX["left_elbow"]], outline=[22.0])
+    np.testing.assert_allclose(out, refiner.refine(img, est, [INDEX["left_elbow"]])[0])
+    with pytest.raises(ValueError, match="outline"):
+        refine_views([refiner], [img], est, [0], [INDEX["left_elbow"]], outline=[22.0, 1.0])

@@ -692,3 +692,87 @@ def test_depths_of_the_wrong_shape_are_refused() -> None:
         tracker.depth(np.ones((2, 6)), np.ones((1, 6)))
     with pytest.raises(ValueError, match="depth"):
         tracker.depth(np.ones(6))
+
+
+def _pair_behind(seed: int, shoulder_radius: int | None, elbow_radius: int,
+                 alone: int = 15) -> tuple[Tracker, list[np.ndarray]]:
+    """A tracker whose pink elbow band (drawn ``elbow_radius``, at (316, 300), nearer the camera)
+    lies in front of the pink shoulder band (radius 12 at (300, 300); None: hidden), after three
+    frames of the elbow band alone at (390, 300), drawn ``alone`` (its size measured); and the frame."""
+    rs, le = 2, 4
+    scene = Scene(seed)
+    pink = COLOURS[MARKERS[rs]][::-1]
+    shoulder, elbow, far = np.array([300.0, 300.0]), np.array([316.0, 300.0]), np.array([390.0, 300.0])
+
+    def frames(at: np.ndarray, radius: int, i: int) -> list[np.ndarray]:
+        out = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
+        for img in out:
+            if shoulder_radius is not None:
+                disc(img, shoulder, shoulder_radius, pink)
+            disc(img, at, radius, pink)
+        return out
+
+    tracker = Tracker(COLOURS, n_cameras=2, seed=seed)
+    tracker.start(scene.frame(0))
+    depth = np.ones((2, 6))
+    tracker.depth(depth)  # the T-pose's
+    depth[:, le] = 0.95
+    tracker.depth(depth)
+    for cam in range(2):
+        tracker.reseed(cam, rs, shoulder, spread=2.0)
+        tracker.reseed(cam, le, far, spread=2.0)
+    for i in range(1, 4):
+        tracker.update(frames(far, alone, i))
+    tracker.last[le] = elbow
+    return tracker, frames(elbow, elbow_radius, 4)
+
+
+def test_the_front_band_and_its_particles_go_to_its_disc_while_the_band_behind_shows() -> None:
+    """The shoulder band 0.72 shown beside the elbow band (radius 13; one blob, too small to split
+    in two): the shoulder's estimate is what shows, flagged behind; the elbow's particles, pulled
+    toward the shoulder's crescent, go with the elbow's estimate to its disc's centre."""
+    rs, le = 2, 4
+    tracker, images = _pair_behind(12, RADII[rs], 13, alone=13)
+    for cam in range(2):
+        tracker.reseed(cam, rs, (295.0, 300.0), spread=2.0)
+        tracker.reseed(cam, le, (309.0, 300.0), spread=2.0)  # pulled 7 px toward the shoulder
+    state = tracker.update(images)
+    assert state.behind[:, rs].all() and not state.lost[:, le].any()
+    np.testing.assert_allclose(state.points[:, le], [(316.0, 300.0)] * 2, atol=3.0)
+    np.testing.assert_allclose(tracker.particles[:, le].mean(axis=1), state.points[:, le], atol=0.5)
+
+
+def test_a_rim_round_a_front_band_larger_than_its_disc_is_no_band_behind() -> None:
+    """The shoulder band hidden, the elbow band turned toward the camera: drawn 19 px where its
+    disc is 15. What lies outside the disc is a rim all round it, nearly the shoulder band's area,
+    centred on the elbow band: the shoulder's filter is not reseeded there."""
+    rs = 2
+    tracker, images = _pair_behind(13, None, 19)
+    tracker.lost[rs], tracker.last[rs] = True, (306.0, 300.0)
+    assert not tracker._seed_behind(images, rs)
+    tracker, images = _pair_behind(13, RADII[rs], 15)  # the shoulder band there: it is
+    tracker.lost[rs], tracker.last[rs] = True, (300.0, 300.0)
+    assert tracker._seed_behind(images, rs)
+
+
+def test_a_band_seen_end_on_in_two_pieces_is_centred_between_them() -> None:
+    """The pink elbow band end on (18 px out, 11 in), the forearm's skin across it top to bottom:
+    two pieces 10 px apart. The filter on the right one is centred on the band's outline
+    (:data:`armcap.tracker.OUTLINE`), not on the piece under it (8 px off)."""
+    le = 4
+    scene = Scene(14)
+    pink = COLOURS[MARKERS[le]][::-1]
+    centre = np.array([560.0, 420.0])  # clear of the other discs
+    tracker = Tracker(COLOURS, n_cameras=2, seed=14)
+    tracker.start(scene.frame(0))
+    for cam in range(2):
+        tracker.reseed(cam, le, centre + (12.0, 0.0), spread=2.0)
+    for i in range(1, 6):
+        frames = [scene.render(i, cam, hide=(le,)) for cam in range(2)]
+        for img in frames:
+            disc(img, centre, 18, pink)
+            disc(img, centre, 11, (120, 160, 210))
+            cv2.rectangle(img, (555, 400), (564, 440), (120, 160, 210), -1)
+        state = tracker.update(frames)
+    assert not state.lost[:, le].any()
+    assert np.hypot(*(state.points[:, le] - centre).T).max() < 2.0, state.points[:, le]
