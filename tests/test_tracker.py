@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Callable
+
 import cv2
 import numpy as np
 import pytest
@@ -598,6 +600,44 @@ def test_particles_that_strayed_onto_a_twin_apart_from_its_own_band_count_for_no
     assert on_twin.mean() < 0.02, on_twin.mean(axis=1)
 
 
+SHOULDER, ELBOW, FAR = np.array([300.0, 300.0]), np.array([316.0, 300.0]), np.array([390.0, 300.0])
+
+
+def _pair_behind(seed: int, shoulder_radius: int | None = RADII[2], alone: int = 15,
+                 told: list[tuple[np.ndarray, ...]] | None = None) -> tuple[Tracker, Callable[..., list[np.ndarray]]]:
+    """A pink shoulder band (``shoulder_radius`` at :data:`SHOULDER`; None: hidden) and the pink
+    elbow band in front of it, nearer the camera: a tracker that has seen three frames of the elbow
+    band alone at :data:`FAR`, drawn ``alone`` (its size measured), and ``frames(at, radius, i)``,
+    frame ``i`` with the elbow band at ``at``. ``told``: the :meth:`Tracker.depth` calls (default:
+    all at 1 for the T-pose, then the elbow at 0.95)."""
+    rs, le = 2, 4
+    scene = Scene(seed)
+    pink = COLOURS[MARKERS[rs]][::-1]
+
+    def frames(at: np.ndarray, radius: int, i: int) -> list[np.ndarray]:
+        out = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
+        for img in out:
+            if shoulder_radius is not None:
+                disc(img, SHOULDER, shoulder_radius, pink)
+            disc(img, at, radius, pink)  # drawn after: in front
+        return out
+
+    if told is None:
+        now = np.ones((2, 6))
+        now[:, le] = 0.95
+        told = [(np.ones((2, 6)),), (now,)]
+    tracker = Tracker(COLOURS, n_cameras=2, seed=seed)
+    tracker.start(scene.frame(0))
+    for args in told:
+        tracker.depth(*args)
+    for cam in range(2):
+        tracker.reseed(cam, rs, SHOULDER, spread=2.0)
+        tracker.reseed(cam, le, FAR, spread=2.0)
+    for i in range(1, 4):
+        tracker.update(frames(FAR, alone, i))
+    return tracker, frames
+
+
 def test_a_lost_band_behind_a_nearer_twin_is_reseeded_on_what_shows_of_it() -> None:
     """The pink shoulder band (radius 12) half behind the nearer pink elbow band (radius 15), one blob.
 
@@ -605,41 +645,20 @@ def test_a_lost_band_behind_a_nearer_twin_is_reseeded_on_what_shows_of_it() -> N
     blob less the elbow's disc (:meth:`Tracker._seed_behind`). That disc is the elbow band's
     size as last seen alone (15 px, where its T-pose radius at its depth says 14.7)."""
     rs, le = 2, 4
-    scene = Scene(11)
-    pink = COLOURS[MARKERS[rs]][::-1]
-    shoulder, elbow, far = np.array([300.0, 300.0]), np.array([316.0, 300.0]), np.array([390.0, 300.0])
-    tracker = Tracker(COLOURS, n_cameras=2, seed=11)
-    tracker.start(scene.frame(0))
-    depth = np.ones((2, 6))
-    tracker.depth(depth)  # the T-pose's
-    depth[:, le] = 0.95
-    tracker.depth(depth)
-    for cam in range(2):
-        tracker.reseed(cam, rs, shoulder, spread=2.0)
-        tracker.reseed(cam, le, far, spread=2.0)
-
-    def frames(at: np.ndarray, i: int) -> list[np.ndarray]:
-        out = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
-        for img in out:
-            disc(img, shoulder, RADII[rs], pink)
-            disc(img, at, 15, pink)  # drawn after: in front
-        return out
-
-    for i in range(1, 4):  # the elbow band alone: its size is measured
-        tracker.update(frames(far, i))
-    images = frames(elbow, 4)
-    tracker.last[le], tracker.lost[rs], tracker.last[rs] = elbow, True, shoulder
-    tracker.points[le] = elbow - (4.0, 0.0)  # its particles pulled toward the shoulder's crescent
+    tracker, frames = _pair_behind(11)
+    images = frames(ELBOW, 15, 4)
+    tracker.last[le], tracker.lost[rs], tracker.last[rs] = ELBOW, True, SHOULDER
+    tracker.points[le] = ELBOW - (4.0, 0.0)  # its particles pulled toward the shoulder's crescent
     assert tracker._seed_behind(images, rs)
     # The elbow's estimate goes to its disc's centre, as the pair's refinement puts it.
-    np.testing.assert_allclose(tracker.points[le], elbow, atol=1.0)
+    np.testing.assert_allclose(tracker.points[le], ELBOW, atol=1.0)
     ys, xs = np.mgrid[0:480, 0:640] + 0.5
-    shows = (np.hypot(xs - shoulder[0], ys - shoulder[1]) < RADII[rs]) & (np.hypot(xs - elbow[0], ys - elbow[1]) > 15.0)
+    shows = (np.hypot(xs - SHOULDER[0], ys - SHOULDER[1]) < RADII[rs]) & (np.hypot(xs - ELBOW[0], ys - ELBOW[1]) > 15.0)
     crescent = np.array([xs[shows].mean(), ys[shows].mean()])  # about (294.4, 300)
     np.testing.assert_allclose(tracker.particles[0, rs].mean(axis=0), crescent, atol=1.0)
     # All but a sliver of the shoulder band covered: not brought back.
-    images = frames(shoulder + (6.0, 0.0), 5)
-    tracker.points[le] = tracker.last[le] = shoulder + (6.0, 0.0)
+    images = frames(SHOULDER + (6.0, 0.0), 15, 5)
+    tracker.points[le] = tracker.last[le] = SHOULDER + (6.0, 0.0)
     assert not tracker._seed_behind(images, rs)
 
 
@@ -653,35 +672,16 @@ def test_a_shoulder_put_behind_its_twin_for_order_keeps_the_size_of_its_depth() 
     the size it is, and finds too little of it beside the elbow's (0.45 of a disc 1.69 times
     its own). Told apart (:meth:`Tracker.depth`), the band is reseeded on what shows of it."""
     rs, le = 2, 4
-    scene = Scene(11)
-    pink = COLOURS[MARKERS[rs]][::-1]
-    shoulder, elbow, far = np.array([300.0, 300.0]), np.array([316.0, 300.0]), np.array([390.0, 300.0])
-
-    def frames(at: np.ndarray, i: int) -> list[np.ndarray]:
-        out = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
-        for img in out:
-            disc(img, shoulder, RADII[rs], pink)
-            disc(img, at, 15, pink)  # drawn after: in front
-        return out
-
     tpose, now = np.ones((2, 6)), np.ones((2, 6))
     now[:, le] = 0.95
     tpose_order = tpose.copy()
     tpose_order[:, rs] = 1.3
     found = []
     for told in ([(tpose, tpose_order), (now, now)], [(tpose_order,), (now,)]):
-        tracker = Tracker(COLOURS, n_cameras=2, seed=11)
-        tracker.start(scene.frame(0))
-        for args in told:
-            tracker.depth(*args)
-        for cam in range(2):
-            tracker.reseed(cam, rs, shoulder, spread=2.0)
-            tracker.reseed(cam, le, far, spread=2.0)
-        for i in range(1, 4):  # the elbow band alone: its size is measured
-            tracker.update(frames(far, i))
-        images = frames(elbow, 4)
-        tracker.last[le], tracker.lost[rs], tracker.last[rs] = elbow, True, shoulder
-        tracker.points[le] = elbow
+        tracker, frames = _pair_behind(11, told=told)
+        images = frames(ELBOW, 15, 4)
+        tracker.last[le], tracker.lost[rs], tracker.last[rs] = ELBOW, True, SHOULDER
+        tracker.points[le] = ELBOW
         found.append(tracker._seed_behind(images, rs))
     assert found == [True, False]
 
@@ -694,51 +694,19 @@ def test_depths_of_the_wrong_shape_are_refused() -> None:
         tracker.depth(np.ones(6))
 
 
-def _pair_behind(seed: int, shoulder_radius: int | None, elbow_radius: int,
-                 alone: int = 15) -> tuple[Tracker, list[np.ndarray]]:
-    """A tracker whose pink elbow band (drawn ``elbow_radius``, at (316, 300), nearer the camera)
-    lies in front of the pink shoulder band (radius 12 at (300, 300); None: hidden), after three
-    frames of the elbow band alone at (390, 300), drawn ``alone`` (its size measured); and the frame."""
-    rs, le = 2, 4
-    scene = Scene(seed)
-    pink = COLOURS[MARKERS[rs]][::-1]
-    shoulder, elbow, far = np.array([300.0, 300.0]), np.array([316.0, 300.0]), np.array([390.0, 300.0])
-
-    def frames(at: np.ndarray, radius: int, i: int) -> list[np.ndarray]:
-        out = [scene.render(i, cam, hide=(rs, le)) for cam in range(2)]
-        for img in out:
-            if shoulder_radius is not None:
-                disc(img, shoulder, shoulder_radius, pink)
-            disc(img, at, radius, pink)
-        return out
-
-    tracker = Tracker(COLOURS, n_cameras=2, seed=seed)
-    tracker.start(scene.frame(0))
-    depth = np.ones((2, 6))
-    tracker.depth(depth)  # the T-pose's
-    depth[:, le] = 0.95
-    tracker.depth(depth)
-    for cam in range(2):
-        tracker.reseed(cam, rs, shoulder, spread=2.0)
-        tracker.reseed(cam, le, far, spread=2.0)
-    for i in range(1, 4):
-        tracker.update(frames(far, alone, i))
-    tracker.last[le] = elbow
-    return tracker, frames(elbow, elbow_radius, 4)
-
-
 def test_the_front_band_and_its_particles_go_to_its_disc_while_the_band_behind_shows() -> None:
     """The shoulder band 0.72 shown beside the elbow band (radius 13; one blob, too small to split
     in two): the shoulder's estimate is what shows, flagged behind; the elbow's particles, pulled
     toward the shoulder's crescent, go with the elbow's estimate to its disc's centre."""
     rs, le = 2, 4
-    tracker, images = _pair_behind(12, RADII[rs], 13, alone=13)
+    tracker, frames = _pair_behind(12, alone=13)
+    tracker.last[le] = ELBOW
     for cam in range(2):
         tracker.reseed(cam, rs, (295.0, 300.0), spread=2.0)
         tracker.reseed(cam, le, (309.0, 300.0), spread=2.0)  # pulled 7 px toward the shoulder
-    state = tracker.update(images)
+    state = tracker.update(frames(ELBOW, 13, 4))
     assert state.behind[:, rs].all() and not state.lost[:, le].any()
-    np.testing.assert_allclose(state.points[:, le], [(316.0, 300.0)] * 2, atol=3.0)
+    np.testing.assert_allclose(state.points[:, le], [ELBOW] * 2, atol=3.0)
     np.testing.assert_allclose(tracker.particles[:, le].mean(axis=1), state.points[:, le], atol=0.5)
 
 
@@ -746,13 +714,12 @@ def test_a_rim_round_a_front_band_larger_than_its_disc_is_no_band_behind() -> No
     """The shoulder band hidden, the elbow band turned toward the camera: drawn 19 px where its
     disc is 15. What lies outside the disc is a rim all round it, nearly the shoulder band's area,
     centred on the elbow band: the shoulder's filter is not reseeded there."""
-    rs = 2
-    tracker, images = _pair_behind(13, None, 19)
-    tracker.lost[rs], tracker.last[rs] = True, (306.0, 300.0)
-    assert not tracker._seed_behind(images, rs)
-    tracker, images = _pair_behind(13, RADII[rs], 15)  # the shoulder band there: it is
-    tracker.lost[rs], tracker.last[rs] = True, (300.0, 300.0)
-    assert tracker._seed_behind(images, rs)
+    rs, le = 2, 4
+    for shoulder_radius, elbow_radius, last, found in ((None, 19, (306.0, 300.0), False),
+                                                      (RADII[rs], 15, SHOULDER, True)):  # the band there: it is
+        tracker, frames = _pair_behind(13, shoulder_radius)
+        tracker.last[le], tracker.lost[rs], tracker.last[rs] = ELBOW, True, last
+        assert tracker._seed_behind(frames(ELBOW, elbow_radius, 4), rs) is found
 
 
 def test_a_band_seen_end_on_in_two_pieces_is_centred_between_them() -> None:
