@@ -192,8 +192,9 @@ class Pipeline:
         (:func:`nearer_twins`), each lost filter is told where the 3D
         position puts its marker in its camera (:meth:`Tracker.hint`), and
         the tracker how far each marker is from each camera
-        (:meth:`Tracker.depth`: which of two same-coloured markers hides the
-        other; a shoulder is behind the other arm's, :func:`shoulders_behind`).
+        (:meth:`Tracker.depth`: how large each band looks, and which of two
+        same-coloured markers hides the other, where a shoulder is behind the
+        other arm's, :func:`shoulders_behind`).
 
         ``in_place``: the caller has no further use for the images
         (:meth:`Tracker.update`).

@@ -80,7 +80,7 @@ STEP = 1
 #: Windows looked in at most for an estimate beside its blob, which runs out of the first.
 LOOKS = 3
 #: A blob under an estimate of less than this share of its marker's outline's disc takes the
-#: other pieces of its colour that fit in that outline (:func:`refine_views`) ...
+#: other pieces of its core that fit in that outline (:func:`refine_views`) ...
 RING_SHOWN = 0.7
 #: ... of at least this fraction of the blob's pixels each.
 RING_PIECE = 0.25
@@ -355,12 +355,12 @@ class BlobRefiner:
         return np.array([x[outside].mean(), y[outside].mean()]), float(outside.sum() * step * step), f
 
 
-def _pieces(tile: Image, own: npt.NDArray[np.bool_], pixels: int, radius: float) -> int:
+def _pieces(core: Image, own: npt.NDArray[np.bool_], pixels: int, radius: float) -> int:
     """Add to a tile's blob ``own`` (in place; ``pixels`` of them) the other pieces of the tile's
-    core ``tile`` (the pixels :func:`blob_centre` circles: no specks, no lines one sample thin)
-    of :data:`RING_PIECE` its size or more that fit with it in one circle of ``radius`` (tile
+    ``core`` (the pixels :func:`blob_centre` circles: no specks, no lines one sample thin) of
+    :data:`RING_PIECE` its size or more that fit with it in one circle of ``radius`` (tile
     pixels), nearest first; the pixels added."""
-    others = (tile > 0) & ~own
+    others = (core > 0) & ~own
     least = max(MIN_AREA, RING_PIECE * pixels)
     if np.count_nonzero(others) < least:
         return 0
