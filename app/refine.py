@@ -489,28 +489,27 @@ def _look(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: Flo
         tile = masks[t, :size]
         if tile[row, col]:
             pixels = cv2.floodFill(tile, None, (col, row), _FILLED, flags=8)[0]
-            if pixels >= MIN_AREA:
-                np.equal(tile, _FILLED, out=own[t, :size])
-                if pixels * pixel_area < RING_SHOWN * np.pi * ring[k] ** 2:  # nan: False
-                    pixels += _pieces(core[t, :size], own[t, :size], pixels, ring[k] / step)
-                area[k] = pixels * pixel_area
-            continue
-        n, labels, stats, cents = cv2.connectedComponentsWithStats(tile, connectivity=8)
-        big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
-        if big.size == 0:
-            continue
-        # A ring round the arm, the estimate on the arm inside it: the ring's box holds the
-        # estimate, and its centroid may be farther than a piece of the ring cut off from it.
-        x, y, bw, bh = stats[big, :4].T
-        round_it = big[(x <= col) & (col < x + bw) & (y <= row) & (row < y + bh)]
-        big = round_it if round_it.size else big
-        label = big[int(np.argmin(np.hypot(*(cents[big] - local[t]).T)))]
-        np.equal(labels, label, out=own[t, :size])
-        pixels = int(stats[label, cv2.CC_STAT_AREA])
+            if pixels < MIN_AREA:
+                continue
+            np.equal(tile, _FILLED, out=own[t, :size])
+        else:
+            n, labels, stats, cents = cv2.connectedComponentsWithStats(tile, connectivity=8)
+            big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= MIN_AREA) + 1
+            if big.size == 0:
+                continue
+            # A ring round the arm, the estimate on the arm inside it: the ring's box holds the
+            # estimate, and its centroid may be farther than a piece of the ring cut off from it.
+            x, y, bw, bh = stats[big, :4].T
+            round_it = big[(x <= col) & (col < x + bw) & (y <= row) & (row < y + bh)]
+            big = round_it if round_it.size else big
+            label = big[int(np.argmin(np.hypot(*(cents[big] - local[t]).T)))]
+            np.equal(labels, label, out=own[t, :size])
+            pixels = int(stats[label, cv2.CC_STAT_AREA])
+            beside[t] = True
+        # A ring fallen apart in pieces: the others that fit in the marker's outline are its too.
         if pixels * pixel_area < RING_SHOWN * np.pi * ring[k] ** 2:  # nan: False
             pixels += _pieces(core[t, :size], own[t, :size], pixels, ring[k] / step)
         area[k] = pixels * pixel_area
-        beside[t] = True
     circled = own & (core > 0)
     # The smallest circle round a set of pixels touches only its convex hull, whose corners
     # are each the leftmost or rightmost pixel of their row: circle those, two a row.

@@ -79,7 +79,7 @@ from .lighting import LightingGain
 from .markers import MARKERS
 from .particle import ParticleBank
 from .refine import BlobRefiner, refine_views
-from .types import BoolArray, FloatArray, Image
+from .types import BoolArray, FloatArray, Image, check_shape
 
 __all__ = ["Tracker", "TrackState", "TrackingError"]
 
@@ -940,12 +940,10 @@ class Tracker:
         Raises:
             ValueError: on arrays that are not (c, 6).
         """
-        k = self._depth.size
         given = np.asarray(depth, dtype=np.float64)
         ranks = given if order is None else np.asarray(order, dtype=np.float64)
-        for name, a in (("depth", given), ("order", ranks)):
-            if a.size != k:
-                raise ValueError(f"{name}: expected ({self.n_cameras}, {N_MARKERS}), got {a.shape}")
+        check_shape(given, (self.n_cameras, N_MARKERS), "depth")
+        check_shape(ranks, (self.n_cameras, N_MARKERS), "order")
         self._depth[:] = given.reshape(-1)
         self._order[:] = ranks.reshape(-1)
         unset = np.isnan(self._tpose_depth)
