@@ -355,15 +355,12 @@ class BlobRefiner:
         return np.array([x[outside].mean(), y[outside].mean()]), float(outside.sum() * step * step), f
 
 
-def _pieces(core: Image, own: npt.NDArray[np.bool_], pixels: int, radius: float) -> int:
-    """Add to a tile's blob ``own`` (in place; ``pixels`` of them) the other pieces of the tile's
-    ``core`` (the pixels :func:`blob_centre` circles: no specks, no lines one sample thin) of
-    :data:`RING_PIECE` its size or more that fit with it in one circle of ``radius`` (tile
-    pixels), nearest first; the pixels added."""
-    others = (core > 0) & ~own
+def _pieces(others: npt.NDArray[np.bool_], own: npt.NDArray[np.bool_], pixels: float, radius: float) -> int:
+    """Add to a tile's blob ``own`` (in place; ``pixels`` of them) the pieces of ``others`` (the
+    rest of the tile's core, the pixels :func:`blob_centre` circles: no specks, no lines one sample
+    thin) of :data:`RING_PIECE` its size or more that fit with it in one circle of ``radius``
+    (tile pixels), nearest first; the pixels added."""
     least = max(MIN_AREA, RING_PIECE * pixels)
-    if np.count_nonzero(others) < least:
-        return 0
     n, labels, stats, cents = cv2.connectedComponentsWithStats(others.view(np.uint8), connectivity=8)
     big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= least) + 1
     if big.size == 0:
@@ -506,10 +503,17 @@ def _look(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: Flo
             np.equal(labels, label, out=own[t, :size])
             pixels = int(stats[label, cv2.CC_STAT_AREA])
             beside[t] = True
-        # A ring fallen apart in pieces: the others that fit in the marker's outline are its too.
-        if pixels * pixel_area < RING_SHOWN * np.pi * ring[k] ** 2:  # nan: False
-            pixels += _pieces(core[t, :size], own[t, :size], pixels, ring[k] / step)
         area[k] = pixels * pixel_area
+    # A ring fallen apart in pieces: the others of its core that fit in the marker's outline are its
+    # too. Counted for all tiles at once: most have too few other pixels for a piece.
+    ringed = area[todo] < RING_SHOWN * np.pi * ring[todo] ** 2  # nan: False
+    if ringed.any():
+        others = (core[:, :size] > 0) & ~own[:, :size]
+        least = np.maximum(MIN_AREA, RING_PIECE * area[todo] / pixel_area)
+        enough = np.count_nonzero(others.reshape(len(todo), -1), axis=1) >= least
+        for t in np.flatnonzero(ringed & enough & (area[todo] > 0)).tolist():
+            k = todo[t]
+            area[k] += _pieces(others[t], own[t, :size], area[k] / pixel_area, ring[k] / step) * pixel_area
     circled = own & (core > 0)
     # The smallest circle round a set of pixels touches only its convex hull, whose corners
     # are each the leftmost or rightmost pixel of their row: circle those, two a row.
