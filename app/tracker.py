@@ -39,7 +39,8 @@ too little shows; without depths, the one whose last position was farther
 from the spot is lost. Unless their bands touch (one blob over twice a
 marker's T-pose area): then each takes its own side of the blob
 (:meth:`armcap.refine.BlobRefiner.split`). A lost filter behind a live twin
-is reseeded on what shows of its band the same way (:meth:`Tracker._seed_behind`).
+is reseeded on what shows of its band the same way, looked for where the band was last seen
+clearly, else where its filter was last (:meth:`Tracker._seed_behind`).
 
 Each live estimate then moves to the centre of its blob (:mod:`armcap.refine`).
 A cloud whose estimate refines more than its marker's T-pose radius away
@@ -137,6 +138,10 @@ RECOVER_DISTANCE = 40.0
 #: front band's own rim, the band turned toward the camera and larger than its disc: crossing
 #: seed 18 reported the hidden left shoulder there for 16 frames, seed 5 the right for 11.
 FRONT_RIM = 0.8
+#: A band was last seen clearly where its estimate's blob showed this fraction of its T-pose area,
+#: or what showed of it behind its twin was reported (:meth:`Tracker._seed_behind` looks there
+#: first). Ad hoc, crossing seeds 0-18: 267 frames off 15 px at 0.35 and 0.5, 270 at 0.7.
+CLEAR_SHOWN = 0.5
 #: A band's outline is at most this many times its T-pose radius (a disc of its T-pose blob's
 #: area): seen end on, a ring round the arm is a circle as wide as the arm and the band.
 OUTLINE = 1.6
@@ -246,6 +251,7 @@ class Tracker:
         self.bank: ParticleBank | None = None
         self.lost: BoolArray = np.ones(k, bool)
         self.last: FloatArray = np.full((k, 2), np.nan)  # last good estimate per filter
+        self._clear: FloatArray = np.full((k, 2), np.nan)  # last estimate that showed its band (CLEAR_SHOWN)
         self.points: FloatArray = np.full((k, 2), np.nan)
         self.confidence: FloatArray = np.zeros(k)
         self.shown: FloatArray = np.full(k, np.nan)  # blob area against the T-pose's
@@ -302,6 +308,7 @@ class Tracker:
         self._tpose_depth[:] = np.nan
         self._alone_radius[:] = np.nan
         self.last[:] = found
+        self._clear[:] = found
         self.points[:] = found
         self.confidence[:] = 1.0
         m = k * self.n_particles
@@ -425,6 +432,9 @@ class Tracker:
         self._refine(imgs, good)  # may drop a filter that has left its marker's colour, or sits on its twin's blob
         live = ~self.lost
         self.last[live] = self.points[live]
+        with np.errstate(invalid="ignore"):
+            clear = live & ((self.shown >= CLEAR_SHOWN) | self.behind)
+        self._clear[clear] = self.points[clear]
         self.confidence[:] = np.where(live, np.minimum(1.0, good / (CONFIDENT_FRACTION * self.n_particles)), 0.0)
         c = self.n_cameras
         return TrackState(
@@ -612,8 +622,8 @@ class Tracker:
         with np.errstate(invalid="ignore"):
             return np.hypot(*(where[a] - where[b]).T) < self._refiners[0].window
 
-    def _shows_behind(self, img: Image, back: int, front: int,
-                      near: FloatArray) -> tuple[FloatArray, float, FloatArray] | None:
+    def _shows_behind(self, img: Image, back: int, front: int, near: FloatArray,
+                      was: FloatArray | None = None) -> tuple[FloatArray, float, FloatArray] | None:
         """What shows of filter ``back``'s band (estimate ``near``) behind its same-coloured twin
         ``front``'s (:meth:`armcap.refine.BlobRefiner.beside`): the centroid and pixel count of
         the blob less the front band's disc, and the disc's centre; None unless that is at least
@@ -631,7 +641,7 @@ class Tracker:
         if (rest is None or not rest[1] >= BEHIND_SHOWS * self._tpose_area[back] * scale[back] ** 2
                 or not np.dot(rest[0] - rest[2], near - rest[2]) > 0
                 or not np.hypot(*(rest[0] - rest[2])) > FRONT_RIM * radius
-                or not np.hypot(*(rest[0] - self.last[back])) <= self._tpose_radius[back] * scale[back]):
+                or not np.hypot(*(rest[0] - (self.last[back] if was is None else was))) <= self._tpose_radius[back] * scale[back]):
             return None
         return rest
 
@@ -776,7 +786,8 @@ class Tracker:
 
     def _seed_behind(self, imgs: list[Image], k: int) -> bool:
         """Reseed lost filter ``k`` on what shows of its band beside a live same-coloured twin in
-        front of it (:meth:`_shows_behind`, round its last position), unless the other views put
+        front of it (:meth:`_shows_behind`, round where the band last showed :data:`CLEAR_SHOWN` of
+        itself, else round its last position), unless the other views put
         it farther than :data:`HINT_SEARCH` from there (:meth:`hint`); whether it was. Without
         the bound to its last position, clap seed 2 put the hidden left shoulder's filter on the
         right elbow band's rim, 150 px away, for 7 frames; without the hint's, punch seed 2 put
@@ -790,7 +801,16 @@ class Tracker:
         The twin's estimate goes to its disc's centre, as in :meth:`_refine`: its particles,
         pulled toward this band, put it within :data:`OCCUPIED_MARGIN` of this filter's, and
         :meth:`_fix_duplicates` lost this one again (crossing seed 8: the left shoulder in the
-        left camera, for 22 frames)."""
+        left camera, for 22 frames).
+
+        Where the band last showed clearly comes first: while the band is hidden its filter may be
+        reseeded for a frame or two on a sliver of its twin's band or its own, and its last position
+        is then where it never was. Crossing seed 11: the hidden right shoulder's filter, twice for
+        a frame on the left elbow band's lower edge 15 px below the shoulder, was then reseeded
+        beside that band as it moved down, took it over and held it for 6 frames (each 22-25 px
+        off). Ad hoc, on the benchmark's sessions: crossing
+        seeds 0-18 298 -> 267 frames off 15 px, the other scenarios' seeds 0-6 157 -> 153; the
+        last position alone, or first, left crossing at 275 and 281."""
         cam, m = divmod(k, N_MARKERS)
         if not np.all(np.isfinite(self.last[k])):
             return False
@@ -798,11 +818,14 @@ class Tracker:
             j = cam * N_MARKERS + other
             if j == k or self.lost[j] or self._behind(k, j) != k:
                 continue
-            rest = self._shows_behind(imgs[cam], k, j, self.last[k])
-            if rest is not None and not np.hypot(*(rest[0] - self.hints[k])) > HINT_SEARCH:  # no hint: nan
-                self._require().reseed([k], rest[0][None], max(2.0, float(np.sqrt(rest[1] / np.pi))))
-                self.points[j] = rest[2]
-                return True
+            for was in (self._clear[k], self.last[k]):
+                if not np.all(np.isfinite(was)):
+                    continue
+                rest = self._shows_behind(imgs[cam], k, j, was, was)
+                if rest is not None and not np.hypot(*(rest[0] - self.hints[k])) > HINT_SEARCH:  # no hint: nan
+                    self._require().reseed([k], rest[0][None], max(2.0, float(np.sqrt(rest[1] / np.pi))))
+                    self.points[j] = rest[2]
+                    return True
         return False
 
     def _measure(self, imgs: list[Image], ks: list[np.intp], good: npt.NDArray[np.intp]) -> npt.NDArray[np.intp]:
@@ -902,7 +925,7 @@ class Tracker:
         """
         ka, kb = camera * N_MARKERS + a, camera * N_MARKERS + b
         self._require().swap(ka, kb)
-        for arr in (self.lost, self.last, self.points, self.confidence, self.lost_for, self._touching):
+        for arr in (self.lost, self.last, self._clear, self.points, self.confidence, self.lost_for, self._touching):
             arr[[ka, kb]] = arr[[kb, ka]]
 
     def mark_lost(self, camera: int, marker: int) -> None:

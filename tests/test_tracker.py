@@ -662,6 +662,21 @@ def test_a_lost_band_behind_a_nearer_twin_is_reseeded_on_what_shows_of_it() -> N
     assert not tracker._seed_behind(images, rs)
 
 
+def test_a_band_behind_is_looked_for_where_it_was_last_seen_clearly() -> None:
+    """The shoulder band's filter drifted 14 px up along the last sliver of its band as an arm hid
+    it, and was lost there. The band shows again beside the elbow band in front: it is looked for
+    where it was last seen whole (in the three frames the elbow band was away), not where the
+    filter drifted to, farther than the band's radius from what shows."""
+    rs, le = 2, 4
+    tracker, frames = _pair_behind(11)
+    np.testing.assert_allclose(tracker._clear[[rs, 6 + rs]], [SHOULDER] * 2, atol=1.0)
+    images = frames(ELBOW, 15, 4)
+    tracker.last[le], tracker.points[le] = ELBOW, ELBOW
+    tracker.lost[rs], tracker.last[rs] = True, SHOULDER - (0.0, 14.0)
+    assert tracker._seed_behind(images, rs)
+    assert np.hypot(*(tracker.particles[0, rs].mean(axis=0) - SHOULDER)) < 7.0
+
+
 def test_a_shoulder_put_behind_its_twin_for_order_keeps_the_size_of_its_depth() -> None:
     """The pink shoulder band (radius 12) behind the nearer pink elbow band (radius 15), 16 px apart:
     0.63 of its disc shows.
