@@ -305,7 +305,7 @@ class Tracker:
         self.bank.reseed(np.arange(k), found, SEED_RADIUS)
         self.lost[:] = False
         self._touching[:] = False
-        self._tpose_depth[:] = np.nan
+        self._tpose_depth[:] = self._depth[:] = self._order[:] = np.nan
         self._alone_radius[:] = np.nan
         self.last[:] = found
         self._clear[:] = found
@@ -949,6 +949,13 @@ class Tracker:
         The first depths told after :meth:`start` are taken for the T-pose's: a band looks as many
         times larger as it is nearer than then.
 
+        A depth unknown now (nan) is taken as the last one known: a band that no camera pair
+        places now (both cameras lost it behind its twin) keeps the size it had. Taken for its
+        T-pose size instead, a shoulder band farther than then had more to show behind the elbow
+        band in front than it could (crossing seed 8: the left shoulder in the left camera, needing
+        410 pixels where its last depth said 342, 16 frames off in 23; 2 now). Ad hoc, crossing seeds 0-18 267 -> 252
+        frames off 15 px; the other scenarios' seeds 0-6 unchanged.
+
         ``order``, where given, says instead which of two markers is in front, e.g. a shoulder
         put behind the other arm's same-coloured marker (:func:`armcap.identity.shoulders_behind`).
         It leaves a band's size to its depth: taken for the T-pose's, that rule put each
@@ -967,7 +974,8 @@ class Tracker:
         ranks = given if order is None else np.asarray(order, dtype=np.float64)
         check_shape(given, (self.n_cameras, N_MARKERS), "depth")
         check_shape(ranks, (self.n_cameras, N_MARKERS), "order")
-        self._depth[:] = given.reshape(-1)
+        told = given.reshape(-1)
+        self._depth[:] = np.where(np.isnan(told), self._depth, told)  # unknown now: as last known
         self._order[:] = ranks.reshape(-1)
         unset = np.isnan(self._tpose_depth)
         self._tpose_depth[unset] = self._depth[unset]

@@ -701,6 +701,19 @@ def test_a_shoulder_put_behind_its_twin_for_order_keeps_the_size_of_its_depth() 
     assert found == [True, False]
 
 
+def test_a_depth_unknown_now_is_the_last_one_known() -> None:
+    """The band's size follows its depths (T-pose, then 0.8: 1.25 times larger); told nothing of
+    it (nan: no camera pair places it), it keeps that size, not its T-pose one."""
+    tracker = Tracker(COLOURS, n_cameras=2)
+    tpose, near, unknown = np.ones((2, 6)), np.ones((2, 6)), np.ones((2, 6))
+    near[:, 2] = 0.8
+    unknown[:, 2] = np.nan
+    for told in (tpose, near, unknown):
+        tracker.depth(told)
+    np.testing.assert_allclose(tracker._depth_scale.reshape(2, 6), np.where(np.arange(6) == 2, 1.25, 1.0)[None].repeat(2, 0))
+    assert np.isnan(tracker._order.reshape(2, 6)[:, 2]).all()  # which is in front: unknown
+
+
 def test_depths_of_the_wrong_shape_are_refused() -> None:
     tracker = Tracker(COLOURS, n_cameras=2)
     with pytest.raises(ValueError, match="order"):
