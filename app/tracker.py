@@ -629,7 +629,8 @@ class Tracker:
         the blob less the front band's disc, and the disc's centre; None unless that is at least
         :data:`BEHIND_SHOWS` of ``back``'s disc, on its side of the front band's centre (not the
         front band's far rim), centred outside :data:`FRONT_RIM` of the disc (not a rim all round
-        a front band that looks larger than its disc), and within its disc of where it was last.
+        a front band that looks larger than its disc), and within its disc of ``was`` (default:
+        where its filter was last).
 
         The front band's disc has its radius as last seen alone, at least its T-pose one, at its
         depth now (an elbow band turned toward the camera looks larger than its depth says), and
@@ -638,10 +639,11 @@ class Tracker:
         radius = np.fmax(self._tpose_radius[front], self._alone_radius[front]) * scale[front]
         anchor = self.last[front] if np.all(np.isfinite(self.last[front])) else self.points[front]
         rest = self._refiners[back // N_MARKERS].beside(img, anchor, float(radius), near, int(self.marker_of[back]))
+        was = self.last[back] if was is None else was
         if (rest is None or not rest[1] >= BEHIND_SHOWS * self._tpose_area[back] * scale[back] ** 2
                 or not np.dot(rest[0] - rest[2], near - rest[2]) > 0
                 or not np.hypot(*(rest[0] - rest[2])) > FRONT_RIM * radius
-                or not np.hypot(*(rest[0] - (self.last[back] if was is None else was))) <= self._tpose_radius[back] * scale[back]):
+                or not np.hypot(*(rest[0] - was)) <= self._tpose_radius[back] * scale[back]):
             return None
         return rest
 
@@ -808,9 +810,9 @@ class Tracker:
         is then where it never was. Crossing seed 11: the hidden right shoulder's filter, twice for
         a frame on the left elbow band's lower edge 15 px below the shoulder, was then reseeded
         beside that band as it moved down, took it over and held it for 6 frames (each 22-25 px
-        off). Ad hoc, on the benchmark's sessions: crossing
-        seeds 0-18 298 -> 267 frames off 15 px, the other scenarios' seeds 0-6 157 -> 153; the
-        last position alone, or first, left crossing at 275 and 281."""
+        off). Ad hoc, on the benchmark's sessions: crossing seeds 0-18 298 -> 267 frames off 15 px,
+        the other scenarios' seeds 0-6 157 -> 153; the clear position alone, or the last position
+        first, left crossing at 275 and 281."""
         cam, m = divmod(k, N_MARKERS)
         if not np.all(np.isfinite(self.last[k])):
             return False
@@ -953,8 +955,8 @@ class Tracker:
         places now (both cameras lost it behind its twin) keeps the size it had. Taken for its
         T-pose size instead, a shoulder band farther than then had more to show behind the elbow
         band in front than it could (crossing seed 8: the left shoulder in the left camera, needing
-        410 pixels where its last depth said 342, 16 frames off in 23; 2 now). Ad hoc, crossing seeds 0-18 267 -> 252
-        frames off 15 px; the other scenarios' seeds 0-6 unchanged.
+        410 pixels where its last depth said 342, 16 frames off in 23; 2 now). Ad hoc, crossing
+        seeds 0-18 267 -> 252 frames off 15 px; the other scenarios' seeds 0-6 unchanged.
 
         ``order``, where given, says instead which of two markers is in front, e.g. a shoulder
         put behind the other arm's same-coloured marker (:func:`armcap.identity.shoulders_behind`).
