@@ -94,6 +94,10 @@ MISFIT = 12.0
 OCCLUDED_PX = 10.0
 #: ... and is when the twin is nearer the camera by this fraction of the depth (about 7 body units).
 DEPTH_MARGIN = 0.02
+#: Two same-coloured markers whose last positions project within this (px) of one view are lined up
+#: in that camera, the view the nearer one's (:func:`find_swaps`): about a band's diameter, the
+#: last positions of a marker placed from one view being a few body units off.
+LINED_UP_PX = 20.0
 #: The four labellings of a pair: swapped in camera 0, in camera 1.
 LABELLINGS = ((False, False), (True, False), (False, True), (True, True))
 
@@ -171,6 +175,24 @@ def _labelling_costs(params: FloatArray, points: FloatArray, pair: tuple[int, in
     return costs
 
 
+def _hands_back(params: FloatArray, points: FloatArray, previous: FloatArray, pair: tuple[int, int],
+                seen: npt.NDArray[np.bool_], labelling: tuple[bool, bool]) -> bool:
+    """Whether a labelling hands a camera's one view of a same-coloured pair to the marker that
+    camera lost, where both markers' last positions project onto the view (within :data:`LINED_UP_PX`)
+    and the lost one's is behind the other's: lined up, a camera sees the nearer one
+    (:func:`nearer_twins`)."""
+    idx = list(pair)
+    proj = project_all(params, previous[idx])  # (c, 2, 2)
+    depth = depth_all(params, previous[idx])  # (c, 2)
+    for c, swapped in enumerate(labelling):
+        if swapped and seen[c].sum() == 1:
+            g = int(np.argmax(seen[c]))  # the seen one would give its view to the other
+            gaps = np.hypot(*(points[c, idx[g]] - proj[c]).T)  # (2,)
+            if np.all(gaps < LINED_UP_PX) and depth[c, 1 - g] > depth[c, g] / (1.0 - DEPTH_MARGIN):  # nan: False
+                return True
+    return False
+
+
 def find_swaps(
     params: FloatArray,
     f: FloatArray,
@@ -192,7 +214,12 @@ def find_swaps(
     camera lost is taken only when the labels as tracked misfit by more than
     twice :data:`MISFIT`: the lost marker is placed from one view, and a
     shoulder seen as two slivers sits off in depth, so smaller gains say
-    nothing.
+    nothing. Nor is it taken where both markers' last positions project
+    onto that view and the lost one's is behind the other's
+    (:func:`_hands_back`): lined up, the camera sees the nearer one, as
+    :func:`nearer_twins` says, which handed the view back the next frame
+    (crossing seed 15: the left elbow in front of the hidden right shoulder,
+    its view handed over and back 13 times in 30 frames).
 
     Args:
         params : (2, 11) float, the two cameras' DLTs.
@@ -233,6 +260,8 @@ def find_swaps(
         best = int(np.nanargmin(costs))
         handed = not seen[list(LABELLINGS[best])].all()  # a swapped camera sees one of the pair
         if handed and not costs[0] > 2 * MISFIT:
+            continue
+        if handed and _hands_back(params, points, previous, (i, j), seen, LABELLINGS[best]):
             continue
         if best and costs[best] < costs[0] - SWAP_MARGIN and costs[best] < FIT_RATIO * costs[0]:
             swaps += [(c, i, j) for c in range(2) if LABELLINGS[best][c]]

@@ -99,6 +99,37 @@ def test_a_view_is_not_handed_to_a_lost_twin_unless_the_labels_misfit_clearly():
     assert find_swaps(p, fundamental(*p), moved, previous, pairs, lengths) == [(0, RS, LE)]
 
 
+def test_a_view_is_not_handed_to_a_lost_twin_lined_up_behind_it(monkeypatch):
+    """Crossing seed 15, frame 295 (captured from `armcap process`): the left elbow crosses in front
+    of the right shoulder, of its colour, which both cameras have lost behind it. As tracked the
+    elbow misfits its segments (its right camera view is off), and its left camera view handed to
+    the shoulder fits the body better; but both markers' last positions project onto that view,
+    the shoulder's 7% farther from the camera. Lined up, a camera sees the nearer one: the view
+    stays the elbow's."""
+    nan = np.nan
+    p = np.array([[0.925253, 0.024718, -0.969277, 327.120249, -0.04732, -1.066723, -0.597599, 249.491542,
+                   -0.000373, -0.000047, -0.002553],
+                  [1.134819, 0.007311, -0.626725, 315.825976, 0.104393, -1.048347, -0.553714, 255.170007,
+                   0.000343, -0.000056, -0.002409]])
+    points = np.array([[[185.061731, 336.814623], [252.768539, 305.040624], [nan, nan],
+                        [372.059548, 251.793651], [285.662168, 243.333879], [266.982986, 248.002843]],
+                       [[169.280343, 351.314642], [231.252815, 312.797166], [nan, nan],
+                        [365.477947, 257.077897], [274.021771, 240.00054], [249.580144, 254.984382]]])
+    previous = np.array([[-129.757522, -87.250874, 20.835744], [-81.75817, -64.451867, -34.022823],
+                         [-50.307589, -6.589661, -12.344101], [42.682377, 0.954387, 27.580741],
+                         [-39.172758, 6.690831, 11.77092], [-63.839186, 0.766011, -26.158612]])
+    current = np.array([[-131.168445, -87.418327, 17.406701], [-81.105035, -62.804389, -33.018812],
+                        [nan, nan, nan], [42.661288, 0.653527, 25.964134], [-40.321256, 9.044301, 0.666826],
+                        [-63.52902, -1.895017, -17.54093]])
+    lengths = np.array([100.971673, 76.077732, 75.037759, 77.388262, 75.533336])
+    pairs = [(1, 3), (RS, LE)]
+    f = fundamental(*p)
+    assert find_swaps(p, f, points, previous, pairs, lengths, current=current) == []
+    import armcap.identity as identity  # without the lined-up rule, the body's fit hands it over
+    monkeypatch.setattr(identity, "_hands_back", lambda *args: False)
+    assert find_swaps(p, f, points, previous, pairs, lengths, current=current) == [(0, RS, LE)]
+
+
 def test_a_view_on_something_else_is_the_one_dropped():
     """Camera 1's right-hand filter sits on a red mug: camera 1 is wrong, camera 0 is not."""
     from armcap.calibration.triangulate import triangulate
