@@ -257,9 +257,11 @@ class Pipeline:
         here = np.isfinite(x[:, 0])
         self._placed[here] = x[here]
         self._placed_age = np.where(here, 0, self._placed_age + 1)
-        expected = self.calibration.distort(project_all(self.params, x))  # (c, 6, 2) tracked pixels
-        for m in np.flatnonzero(state.lost.all(axis=0)):
-            expected[:, m] = self._locate(int(m), x)
+        expected = np.full(state.points.shape, np.nan)  # (c, 6, 2) tracked pixels, for the lost filters
+        if state.lost.any():  # most frames have none: no projection to make
+            expected = self.calibration.distort(project_all(self.params, x))
+            for m in np.flatnonzero(state.lost.all(axis=0)):
+                expected[:, m] = self._locate(int(m), x)
         self.tracker.hint(np.where(state.lost[..., None], expected, np.nan))
         depth = depth_all(self.params, x)
         self.tracker.depth(depth, shoulders_behind(depth, self._pairs))
