@@ -355,12 +355,11 @@ class BlobRefiner:
         return np.array([x[outside].mean(), y[outside].mean()]), float(outside.sum() * step * step), f
 
 
-def _pieces(others: npt.NDArray[np.bool_], own: npt.NDArray[np.bool_], pixels: float, radius: float) -> int:
-    """Add to a tile's blob ``own`` (in place; ``pixels`` of them) the pieces of ``others`` (the
-    rest of the tile's core, the pixels :func:`blob_centre` circles: no specks, no lines one sample
-    thin) of :data:`RING_PIECE` its size or more that fit with it in one circle of ``radius``
-    (tile pixels), nearest first; the pixels added."""
-    least = max(MIN_AREA, RING_PIECE * pixels)
+def _pieces(others: npt.NDArray[np.bool_], own: npt.NDArray[np.bool_], least: float, radius: float) -> int:
+    """Add to a tile's blob ``own`` (in place) the pieces of ``others`` (the rest of the tile's
+    core, the pixels :func:`blob_centre` circles: no specks, no lines one sample thin) of ``least``
+    pixels or more that fit with it in one circle of ``radius`` (tile pixels), nearest first; the
+    pixels added."""
     n, labels, stats, cents = cv2.connectedComponentsWithStats(others.view(np.uint8), connectivity=8)
     big = np.flatnonzero(stats[1:, cv2.CC_STAT_AREA] >= least) + 1
     if big.size == 0:
@@ -513,7 +512,7 @@ def _look(refiners: Sequence[BlobRefiner], images: Sequence[Image], centres: Flo
         enough = np.count_nonzero(others.reshape(len(todo), -1), axis=1) >= least
         for t in np.flatnonzero(ringed & enough & (area[todo] > 0)).tolist():
             k = todo[t]
-            area[k] += _pieces(others[t], own[t, :size], area[k] / pixel_area, ring[k] / step) * pixel_area
+            area[k] += _pieces(others[t], own[t, :size], least[t], ring[k] / step) * pixel_area
     circled = own & (core > 0)
     # The smallest circle round a set of pixels touches only its convex hull, whose corners
     # are each the leftmost or rightmost pixel of their row: circle those, two a row.

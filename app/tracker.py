@@ -820,9 +820,9 @@ class Tracker:
             j = cam * N_MARKERS + other
             if j == k or self.lost[j] or self._behind(k, j) != k:
                 continue
-            for was in (self._clear[k], self.last[k]):
-                if not np.all(np.isfinite(was)):
-                    continue
+            for n, was in enumerate((self._clear[k], self.last[k])):
+                if not np.all(np.isfinite(was)) or (n and np.array_equal(was, self._clear[k])):
+                    continue  # unknown, or the same place looked at already
                 rest = self._shows_behind(imgs[cam], k, j, was, was)
                 if rest is not None and not np.hypot(*(rest[0] - self.hints[k])) > HINT_SEARCH:  # no hint: nan
                     self._require().reseed([k], rest[0][None], max(2.0, float(np.sqrt(rest[1] / np.pi))))
